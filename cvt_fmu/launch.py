@@ -463,7 +463,9 @@ class LaunchDevice:
             w1 = 0.0
             tau_d = tau_p + tau_c + inertia * (w1 - w0) / h
         # Slipping part of the sub-step: all of it, or up to where the slip reaches zero.
-        crossed = cap > 0.0 and slip0 != 0.0 and (w1 - w_t) * slip0 <= 0.0
+        # (compared by sign: the product of two tiny slips can underflow to zero, and
+        # then w1 == w0 would divide by zero below)
+        crossed = cap > 0.0 and slip0 != 0.0 and (w1 - w_t) * math.copysign(1.0, slip0) <= 0.0
         theta = (w_t - w0) / (w1 - w0) if crossed else 1.0
         if crossed:
             w1 = w_t

@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
@@ -149,6 +149,9 @@ def test_parameters_are_checked():
                   st.sampled_from([0.001, 0.004, 0.01])),
         min_size=1, max_size=30),
 )
+# found by hypothesis: a stalled pump and a turbine at 1e-229 rad/s, whose slips' product
+# underflowed to zero and divided by zero
+@example(kind="torque_converter", w0=0.0, steps=[(-1.0, 1.0506958048898432e-229, True, 0.001)])
 def test_books_close_and_losses_are_nonnegative_for_any_inputs(kind, w0, steps):
     dev = LaunchDevice(kind, converter=TC, clutch=WET_START_CLUTCH_1P8L)
     dev.reset(w0)
