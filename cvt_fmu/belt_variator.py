@@ -450,7 +450,7 @@ class DetailedBeltVariator(DynamicModel):
         self._law = law_coefficients(params.friction_law)
         self._wrap_vec = np.array([wrap.band_stiffness_N, params.half_sheave_angle_rad,
                                    1.0 if wrap.pulley_deformation else 0.0])
-        thrust_map = shipped_map("belt")
+        thrust_map = shipped_map(params.map_name)
         self._thrust_map = thrust_map
         self._use_map = thrust_map is not None
         if thrust_map is None:

@@ -43,6 +43,8 @@ from .errors import ParameterError, check_range
 from .variator import (
     COMPACT_CAR_CHAIN,
     COMPACT_CAR_PUSH_BELT,
+    TABLE_5_1_CHAIN,
+    TABLE_5_4_BELT,
     ThrustRatioMap,
     VariatorParameters,
     radii_from_ratio,
@@ -62,8 +64,8 @@ __all__ = [
     "chain_holding_force",
     "SOURCES",
     "shipped_map_path",
-    "SHIPPED_PRESETS",
-    "SHIPPED_SOURCES",
+    "ShippedMap",
+    "SHIPPED_MAPS",
 ]
 
 
@@ -139,8 +141,8 @@ class DetailedBeltSource:
     throughout) there is no holding force; the entry keeps the value at the limit,
     ``kappa = lambda_max`` (the saturated primary, ``F_p = lambda_max F_s``), so that the
     map is continuous there and the clamping helper sees the primary as the weaker
-    pulley; those points are listed in ``saturated``. The capacity factor is left to the
-    formula: a fully active wrap holds exactly ``2 mu F r / cos beta``.
+    pulley; those points are listed in ``saturated``. The capacity factor is 1: a fully
+    active wrap holds exactly ``2 mu F r / cos beta`` (tests/test_belt_steady.py).
 
     With ``sheave_deflection=True`` the source is
     :func:`cvt_fmu.belt_steady.steady_wrap_deflected` instead (deflected sheaves, spiral
@@ -182,7 +184,11 @@ class DetailedBeltSource:
         return float(belt_steady.thrust_ratio_steady(ratio_geom, torque_ratio, self.params))
 
     def capacity_factor(self, ratio_geom, F_s_N):
-        return None  # a fully active wrap holds the formula's capacity (belt_steady)
+        if self.sheave_deflection:
+            return None  # left to the formula (the fallback's factor 1)
+        # a fully sliding steady wrap holds exactly 2 mu F r / cos(beta) (tested in
+        # tests/test_belt_steady.py), whatever the ratio and force: factor 1
+        return 1.0
 
 
 @dataclass
@@ -448,18 +454,57 @@ def characterize(
                                   time.perf_counter() - t0)
 
 
-SHIPPED_PRESETS = {"belt": COMPACT_CAR_PUSH_BELT, "chain": COMPACT_CAR_CHAIN}
-"""The preset each shipped map (cvt_fmu/data/maps/<kind>.npz) is characterised for."""
+@dataclass(frozen=True)
+class ShippedMap:
+    """How one shipped map (``cvt_fmu/data/maps/<name>.npz``) is made.
 
-SHIPPED_SOURCES = {"belt": "literature", "chain": "detailed"}
-"""The source each shipped map is made from (``cvt-fmu characterize KIND`` uses it unless
-``--source`` says otherwise, so the bare command regenerates the shipped map): the belt's
-detailed sources give thrust ratios that contradict measured push belts
-(docs/system-model.md), so its shipped map is the literature relation."""
+    ``cvt-fmu characterize KIND [--preset NAME]`` uses these settings unless told
+    otherwise, so the bare command regenerates the shipped map of the preset.
+
+    Attributes
+    ----------
+    preset
+        The variator the map is characterised for (its ``map_name`` is the map's name).
+    source
+        ``"detailed"`` (the kind's detailed source) or ``"literature"``.
+    n_lambda, force_max_N
+        Grid settings of :func:`default_grid` (7 ratios and 4 forces in all maps).
+    why
+        Why this source: the detailed models are the dissertation's rigs, which the
+        compact-car units lie outside (docs/system-model.md).
+    """
+
+    preset: VariatorParameters
+    source: Literal["detailed", "literature"]
+    n_lambda: int = 6
+    force_max_N: float = 40e3
+    why: str = ""
+
+    def grid(self) -> Grid:
+        return default_grid(self.preset, n_lambda=self.n_lambda, force_max_N=self.force_max_N)
 
 
-def shipped_map_path(kind: Literal["belt", "chain"]) -> Path:
-    """Where the shipped map of ``kind`` lives in the package (cvt_fmu/data/maps/)."""
-    if kind not in SHIPPED_PRESETS:
-        raise ParameterError(f"kind = {kind!r}; valid: belt, chain")
-    return Path(__file__).resolve().parent / "data" / "maps" / f"{kind}.npz"
+SHIPPED_MAPS: dict[str, ShippedMap] = {
+    "belt": ShippedMap(
+        COMPACT_CAR_PUSH_BELT, "literature",
+        why="the belt's steady wrap contradicts the thrust ratios measured on push belts"),
+    "chain": ShippedMap(
+        COMPACT_CAR_CHAIN, "literature",
+        why="the dissertation's chain (30 mm links, 93 kN/m elements) cannot carry the "
+            "compact unit's 10-40 kN"),
+    "table_5_4_belt": ShippedMap(
+        TABLE_5_4_BELT, "detailed", n_lambda=21,
+        why="the reduced counterpart of the dissertation's belt rig: its steady wrap"),
+    "table_5_1_chain": ShippedMap(
+        TABLE_5_1_CHAIN, "detailed", force_max_N=8e3,
+        why="the reduced counterpart of the dissertation's chain rig: the torque the "
+            "multibody chain carries"),
+}
+"""Map name (``VariatorParameters.map_name``) -> how its shipped map is made."""
+
+
+def shipped_map_path(map_name: str) -> Path:
+    """Where the shipped map ``map_name`` lives in the package (cvt_fmu/data/maps/)."""
+    if map_name not in SHIPPED_MAPS:
+        raise ParameterError(f"map_name = {map_name!r}; valid: {', '.join(SHIPPED_MAPS)}")
+    return Path(__file__).resolve().parent / "data" / "maps" / f"{map_name}.npz"

@@ -62,12 +62,13 @@ CHAIN_PARAMETERS_NOT_USED = (
     "drag_per_speed_Nm_s_rad",
     "torque_loss_fraction",
     "substeps",
+    "map_name",
 )
 """Fields the multibody chain does not take: its geometry is Appendix C's (34 links of
 30.035 mm on 76.2 / 114.3 mm reference radii at 0.5 m; the ratio follows from the link
 positions, not from Ide's law and the valve's flow), it has no hydraulics (``P_pump`` =
 0) and its mechanical losses are its own link and sheave dampers; it steps at 10 us
-whatever ``substeps`` is."""
+whatever ``substeps`` is; it reads no map (it is what the maps are made from)."""
 
 
 def _rig_ratio(base: ChainCVTParameters) -> float:

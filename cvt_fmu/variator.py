@@ -45,6 +45,7 @@ __all__ = [
     "ChainVariator",
     "ThrustRatioMap",
     "shipped_map",
+    "MAP_NAMES",
     "law_coefficients",
     "traction_coefficient",
     "VariatorParameters",
@@ -123,6 +124,15 @@ PRODUCTION_LAWS = tuple(_scaled_law(law, PRODUCTION_TRACTION_MU) for law in DISS
 """The dissertation's belt law shapes scaled to :data:`PRODUCTION_TRACTION_MU`."""
 
 
+MAP_NAMES: dict[str, str] = {
+    "belt": "belt",
+    "chain": "chain",
+    "table_5_4_belt": "belt",
+    "table_5_1_chain": "chain",
+}
+"""Shipped map name -> the variator kind it is for (``VariatorParameters.map_name``)."""
+
+
 # -- parameters -----------------------------------------------------------------------------
 @dataclass(frozen=True)
 class VariatorParameters:
@@ -178,6 +188,11 @@ class VariatorParameters:
         seals and churning; belt-internal losses proportional to torque).
     substeps
         Backward-Euler sub-steps per ``advance`` call (1 is stable; more is more accurate).
+    map_name
+        Which shipped map (``cvt_fmu/data/maps/<map_name>.npz``, :data:`MAP_NAMES`) the
+        model and the controller helpers read: each is characterised for one preset's
+        geometry and friction (``belt`` / ``chain`` for the compact-car units, the rig
+        presets their own).
     """
 
     centre_distance_m: float
@@ -204,6 +219,7 @@ class VariatorParameters:
     torque_loss_fraction: float = 0.02
     substeps: int = 1
     kind: Literal["belt", "chain"] = field(default="belt")
+    map_name: str = "belt"
 
     def __post_init__(self) -> None:
         check_range("centre_distance_m", self.centre_distance_m, low=0.01, high=5.0, unit="m")
@@ -243,6 +259,10 @@ class VariatorParameters:
         check_range("substeps", self.substeps, low=1, high=100)
         if self.kind not in ("belt", "chain"):
             raise ParameterError(f"kind = {self.kind!r} must be 'belt' or 'chain'")
+        if MAP_NAMES.get(self.map_name) != self.kind:
+            valid = ", ".join(n for n, k in MAP_NAMES.items() if k == self.kind)
+            raise ParameterError(f"map_name = {self.map_name!r} is not a {self.kind} map; "
+                                 f"valid: {valid}")
         for ratio in (self.ratio_geom_min, self.ratio_geom_max):
             r_p, r_s = radii_from_ratio(ratio, self)
             if r_p + r_s >= self.centre_distance_m:
@@ -271,6 +291,7 @@ class ChainVariatorParameters(VariatorParameters):
 
     link_pitch_m: float = 0.0085
     kind: Literal["belt", "chain"] = field(default="chain")
+    map_name: str = "chain"
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -472,9 +493,9 @@ def shift_rate_limits_per_s(
                                 _helper_arrays(params)[0])
 
 
-@lru_cache(maxsize=2)
-def _shipped_map_cached(kind: str):
-    return shipped_map(kind)
+@lru_cache(maxsize=8)
+def _shipped_map_cached(map_name: str):
+    return shipped_map(map_name)
 
 
 def _map_tables(thrust_map: ThrustRatioMap | None) -> tuple:
@@ -489,7 +510,7 @@ def _map_tables(thrust_map: ThrustRatioMap | None) -> tuple:
 def _helper_arrays(params: VariatorParameters) -> tuple:
     """``(consts, use_map, axes, kap, cap)``: the arguments the controller helpers' kernels
     take after their scalars, with the shipped map of the variator's kind (or none)."""
-    use_map, axes, kap, cap = _map_tables(_shipped_map_cached(params.kind))
+    use_map, axes, kap, cap = _map_tables(_shipped_map_cached(params.map_name))
     return kernel_constants(params), use_map, axes, kap, cap
 
 
@@ -544,6 +565,7 @@ TABLE_5_4_BELT = VariatorParameters(
     piston_area_primary_m2=0.0125,
     piston_area_secondary_m2=0.0070,
     friction_laws=DISSERTATION_BELT_LAWS,
+    map_name="table_5_4_belt",
 )
 """The dissertation's belt rig: Table 5.4 (half sheave angle 15 degrees, centre distance
 0.5 m, starting radii r/r' = 3 in / 4.5 in as Appendix A's input_data.m: the table's
@@ -564,6 +586,7 @@ TABLE_5_1_CHAIN = ChainVariatorParameters(
     piston_area_secondary_m2=0.0070,
     friction_laws=DISSERTATION_CHAIN_LAWS,
     link_pitch_m=0.030035,
+    map_name="table_5_1_chain",
 )
 """The dissertation's chain rig: Table 5.1 (half sheave angle 15 degrees, link length
 0.03 m) with Appendix C's configuration (pulley radii 0.0762 / 0.1143 m, pulley inertias
@@ -704,12 +727,15 @@ class ThrustRatioMap:
             )
 
 
-def shipped_map(kind: Literal["belt", "chain"]) -> ThrustRatioMap | None:
-    """The map shipped as package data for ``kind`` (``cvt_fmu/data/maps/<kind>.npz``),
-    or None when there is none (then the literature relations are used)."""
+def shipped_map(map_name: str) -> ThrustRatioMap | None:
+    """The map shipped as package data under ``map_name`` (a key of :data:`MAP_NAMES`:
+    ``cvt_fmu/data/maps/<map_name>.npz``), or None when there is none (then the literature
+    relations are used)."""
     from importlib import resources
 
-    path = resources.files("cvt_fmu") / "data" / "maps" / f"{kind}.npz"
+    if map_name not in MAP_NAMES:
+        raise ParameterError(f"map_name = {map_name!r}; valid: {', '.join(MAP_NAMES)}")
+    path = resources.files("cvt_fmu") / "data" / "maps" / f"{map_name}.npz"
     if not path.is_file():
         return None
     with resources.as_file(path) as p:
@@ -841,7 +867,7 @@ class _ReducedVariator(DynamicModel):
                 raise ParameterError(
                     f"thrust_map = {thrust_map!r}; valid: 'shipped', 'literature' or a map"
                 )
-            thrust_map = shipped_map(params.kind) if thrust_map == "shipped" else None
+            thrust_map = shipped_map(params.map_name) if thrust_map == "shipped" else None
         self.thrust_map = thrust_map
         use_map, axes, kap, cap = _map_tables(thrust_map)
         self._buffer = _k.pack_buffer(

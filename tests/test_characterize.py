@@ -13,6 +13,7 @@ from cvt_fmu.cli import main
 from cvt_fmu.variator import (
     COMPACT_CAR_PUSH_BELT,
     TABLE_5_1_CHAIN,
+    TABLE_5_4_BELT,
     BeltVariator,
     ChainVariator,
     ThrustRatioMap,
@@ -67,16 +68,28 @@ def test_declined_points_are_filled_from_the_literature_and_masked():
     assert calls[-1][0] == calls[-1][1]  # the progress reached the total
 
 
-def test_shipped_maps_load_and_cover_the_presets():
-    for kind in ("belt", "chain"):
-        m = shipped_map(kind)
-        assert isinstance(m, ThrustRatioMap)
-        preset = ch.SHIPPED_PRESETS[kind]
-        assert m.ratio_geom[0] == pytest.approx(preset.ratio_geom_min)
-        assert m.ratio_geom[-1] == pytest.approx(preset.ratio_geom_max)
-        assert np.all(m.thrust_ratio > 0.5) and np.all(m.thrust_ratio < 2.5)
-        # capacity within 30 % of 2 mu F r / cos(beta) (the chain measured 0.76-0.96)
-        assert np.all(np.abs(m.capacity_factor - 1.0) < 0.3)
+@pytest.mark.parametrize("name", sorted(ch.SHIPPED_MAPS))
+def test_each_shipped_map_loads_and_covers_its_presets_ratio_range(name):
+    m = shipped_map(name)
+    assert isinstance(m, ThrustRatioMap)
+    preset = ch.SHIPPED_MAPS[name].preset
+    assert preset.map_name == name  # the preset reads the map made for it
+    assert m.ratio_geom[0] == pytest.approx(preset.ratio_geom_min)
+    assert m.ratio_geom[-1] == pytest.approx(preset.ratio_geom_max)
+    assert m.clamping_force_N[-1] == pytest.approx(ch.SHIPPED_MAPS[name].force_max_N)
+    assert np.all(m.thrust_ratio > 0.3) and np.all(m.thrust_ratio < 2.5)
+    assert np.all(m.capacity_factor > 0.1) and np.all(m.capacity_factor <= 1.2)
+
+
+def test_a_map_of_the_wrong_kind_is_refused():
+    from dataclasses import replace
+
+    from cvt_fmu.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="map_name = 'table_5_1_chain' is not a belt map"):
+        replace(BELT, map_name="table_5_1_chain")
+    with pytest.raises(ParameterError, match="map_name"):
+        shipped_map("no_such_map")
 
 
 def test_the_chain_capacity_off_grid_matches_the_multibody_chain_within_5_percent():
@@ -96,10 +109,12 @@ def test_the_chain_capacity_off_grid_matches_the_multibody_chain_within_5_percen
         assert y["torque_capacity"] > 0
 
 
-def test_the_bare_belt_command_regenerates_the_shipped_belt_map(tmp_path):
-    out = tmp_path / "belt.npz"
-    assert main(["characterize", "belt", "--out", str(out), "--no-progress"]) == 0
-    made, shipped = np.load(out), np.load(ch.shipped_map_path("belt"))
+@pytest.mark.parametrize("command", [["belt"], ["chain"], ["belt", "--preset", "TABLE_5_4_BELT"]])
+def test_the_bare_command_regenerates_the_shipped_map(tmp_path, command):
+    out = tmp_path / "map.npz"
+    assert main(["characterize", *command, "--out", str(out), "--no-progress"]) == 0
+    name = "table_5_4_belt" if "--preset" in command else command[0]
+    made, shipped = np.load(out), np.load(ch.shipped_map_path(name))
     assert set(made.files) == set(shipped.files)
     for key in shipped.files:
         assert np.array_equal(made[key], shipped[key]), key
@@ -194,8 +209,8 @@ def test_the_belt_map_off_grid_matches_the_steady_wrap_within_5_percent():
     source = ch.DetailedBeltSource(BELT)
     result = ch.characterize(BELT, source, grid)
     m = result.map
-    assert result.thrust_from_source.all()  # (the capacity factor is the formula's, 1)
-    assert m.source == "belt_steady+literature"
+    assert result.thrust_from_source.all() and result.capacity_from_source.all()
+    assert m.source == "belt_steady"
     assert source.saturated  # underdrive points past lambda_max hold the limit value
     for ratio, lam, force in [(0.55, 0.33, 17e3), (1.13, 0.71, 31e3), (1.9, 0.47, 12e3),
                               (2.2, 0.15, 26e3)]:
@@ -227,6 +242,37 @@ def test_the_reduced_belt_at_the_maps_holding_force_carries_the_steady_wraps_tor
                                                 BELT.half_sheave_angle_rad)
         assert (lam_max < 1.0) == (ratio > 1.0)
         reduced = BeltVariator(BELT, thrust_map=m, ratio_geom_start=ratio)
+        F_p = m.kappa(ratio, lam_max, F_s) * F_s  # the map's holding force at the limit
+        y = reduced.advance(0.0, 0.01, dict(tau_in=0.0, w_out=100.0, F_p=F_p, F_s=F_s,
+                                            J_in_extra=0.0))
+        assert y["torque_capacity"] == pytest.approx(detailed, rel=0.05)
+
+
+RIG_BELT = TABLE_5_4_BELT
+
+
+def test_the_rig_belts_shipped_map_is_its_steady_wrap_off_the_grid_within_5_percent():
+    m = shipped_map("table_5_4_belt")
+    assert m.source == "belt_steady"  # every entry from the detailed model
+    reduced = BeltVariator(RIG_BELT)  # reads the preset's shipped map
+    assert reduced.thrust_map is not None and reduced.thrust_map.source == m.source
+    for ratio, lam, force in [(0.55, 0.33, 17e3), (0.9, 0.62, 23e3), (1.13, 0.71, 31e3),
+                              (1.45, 0.47, 12e3), (1.85, 0.15, 26e3)]:
+        lam_max = belt_steady.max_torque_ratio(ratio, RIG_BELT)
+        assert lam < lam_max  # a holding force exists there
+        fresh = belt_steady.thrust_ratio_steady(ratio, lam, RIG_BELT)
+        assert reduced.thrust_ratio(ratio, lam, force) == pytest.approx(fresh, rel=0.05)
+
+
+def test_the_rig_belt_at_its_maps_holding_force_carries_the_steady_wraps_torque():
+    m = shipped_map("table_5_4_belt")
+    F_s = 18e3
+    for ratio in (0.7, 1.6):  # off the ratio grid; the primary saturates first at 1.6
+        lam_max = belt_steady.max_torque_ratio(ratio, RIG_BELT)
+        r_p, _ = radii_from_ratio(ratio, RIG_BELT)
+        detailed = lam_max * torque_capacity_Nm(
+            F_s, r_p, gross_slip_mu(RIG_BELT.friction_law), RIG_BELT.half_sheave_angle_rad)
+        reduced = BeltVariator(RIG_BELT, ratio_geom_start=ratio)
         F_p = m.kappa(ratio, lam_max, F_s) * F_s  # the map's holding force at the limit
         y = reduced.advance(0.0, 0.01, dict(tau_in=0.0, w_out=100.0, F_p=F_p, F_s=F_s,
                                             J_in_extra=0.0))

@@ -1,10 +1,13 @@
 """``cvt-fmu characterize belt|chain``: the maps the reduced variator reads.
 
 Runs the detailed model (``--source detailed``: the belt's steady wrap equilibrium,
-``cvt_fmu.belt_steady``; the multibody chain, clamped at rest for the capacity and with a
-held primary sheave for the thrust ratio) over a grid of ratio x torque ratio x clamping
-force, fills what it cannot answer from the literature relations, and writes the map as
-.npz (default ``cvt_fmu/data/maps/<kind>.npz``, the shipped one). ``--json`` prints a
+``cvt_fmu.belt_steady``; the multibody chain, the torque it carries for the capacity and
+a held primary sheave for the thrust ratio) over a grid of ratio x torque ratio x
+clamping force, fills what it cannot answer from the literature relations, and writes
+the map as .npz (default: the preset's shipped map, ``cvt_fmu/data/maps/<map_name>.npz``;
+the compact-car unit of KIND unless ``--preset`` names another). Source and grid default
+to the shipped map's settings (``characterize.SHIPPED_MAPS``), so the bare command
+regenerates it. ``--json`` prints a
 summary: grid size, how many entries came from the detailed model, the declined points
 and why (and for the belt the points past the steady torque limit, which hold the limit
 value) and the wall time. docs/system-model.md says which command made each shipped map.
@@ -29,17 +32,19 @@ def register(subparsers) -> None:
     p.add_argument("--out", metavar="FILE", help="output .npz (default: the shipped map)")
     p.add_argument("--source", choices=("detailed", "literature"), default=None,
                    help="detailed model or the literature relations only (default: the "
-                        "source of the shipped map, so the bare command regenerates it: "
-                        "literature for the belt, detailed for the chain)")
+                        "source of the preset's shipped map, so the bare command "
+                        "regenerates it: literature for the compact-car units, detailed "
+                        "for the dissertation's rigs)")
     p.add_argument("--preset", metavar="NAME",
                    help="variator preset (default: the compact-car unit of KIND)")
     p.add_argument("--ratios", type=int, default=7, help="grid points in ratio (default 7)")
-    p.add_argument("--lambdas", type=int, default=6,
-                   help="grid points in torque ratio (default 6)")
+    p.add_argument("--lambdas", type=int, default=None,
+                   help="grid points in torque ratio (default: the shipped map's, 6 or 21)")
     p.add_argument("--forces", type=int, default=4,
                    help="grid points in clamping force (default 4)")
-    p.add_argument("--force-max", type=float, default=40e3, metavar="N",
-                   help="largest secondary clamping force [N] (default 40000)")
+    p.add_argument("--force-max", type=float, default=None, metavar="N",
+                   help="largest secondary clamping force [N] (default: the shipped map's, "
+                        "40000, or 8000 for the chain rig)")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -52,15 +57,19 @@ def run(args) -> int:
     from ..errors import ParameterError
     from ..variator import preset
 
-    params = preset(args.preset) if args.preset else ch.SHIPPED_PRESETS[args.kind]
+    params = preset(args.preset) if args.preset else ch.SHIPPED_MAPS[args.kind].preset
     if params.kind != args.kind:
         raise ParameterError(f"--preset {args.preset} is a {params.kind}, not a {args.kind}")
+    shipped = ch.SHIPPED_MAPS[params.map_name]
+    if args.lambdas is None:
+        args.lambdas = shipped.n_lambda
+    force_max = shipped.force_max_N if args.force_max is None else args.force_max
     for name in ("ratios", "lambdas", "forces"):
         if not 2 <= getattr(args, name) <= 50:
             raise ParameterError(f"--{name} = {getattr(args, name)} is outside [2, 50]")
     grid = ch.default_grid(params, n_ratio=args.ratios, n_lambda=args.lambdas,
-                           n_force=args.forces, force_max_N=args.force_max)
-    source_choice = args.source or ch.SHIPPED_SOURCES[args.kind]
+                           n_force=args.forces, force_max_N=force_max)
+    source_choice = args.source or shipped.source
     source_name = args.kind if source_choice == "detailed" else "literature"
     source = ch.SOURCES[source_name](params)
     with tqdm(total=1, file=sys.stderr, leave=False, disable=args.no_progress,
@@ -72,11 +81,12 @@ def run(args) -> int:
             bar.refresh()
 
         result = ch.characterize(params, source, grid, progress=progress)
-    out = Path(args.out) if args.out else ch.shipped_map_path(args.kind)
+    out = Path(args.out) if args.out else ch.shipped_map_path(params.map_name)
     out.parent.mkdir(parents=True, exist_ok=True)
     result.map.to_npz(out)
     summary = {
         "kind": args.kind,
+        "map_name": params.map_name,
         "out": str(out),
         "source": result.map.source,
         "grid": [len(grid.ratio_geom), len(grid.torque_ratio), len(grid.clamping_force_N)],
