@@ -115,6 +115,9 @@ class OperatingPointSource(Protocol):
 
     def capacity_factor(self, ratio_geom: float, F_s_N: float) -> float | None: ...
 
+    def torque_loss(self, ratio_geom: float, torque_ratio: float,
+                    F_s_N: float) -> float | None: ...
+
 
 @dataclass(frozen=True)
 class LiteratureRelations:
@@ -128,6 +131,9 @@ class LiteratureRelations:
 
     def capacity_factor(self, ratio_geom, F_s_N):
         return 1.0
+
+    def torque_loss(self, ratio_geom, torque_ratio, F_s_N):
+        return 0.0  # the preset's own mechanical losses alone
 
 
 @dataclass
@@ -189,6 +195,9 @@ class DetailedBeltSource:
         # a fully sliding steady wrap holds exactly 2 mu F r / cos(beta) (tested in
         # tests/test_belt_steady.py), whatever the ratio and force: factor 1
         return 1.0
+
+    def torque_loss(self, ratio_geom, torque_ratio, F_s_N):
+        return None  # the steady wrap is statics: no speeds, so no losses of its own
 
 
 @dataclass
@@ -279,6 +288,9 @@ class DetailedChainSource:
             self.declined.append((ratio_geom, math.nan, F_s_N, f"factor {factor!r}"))
             return None
         return float(factor)
+
+    def torque_loss(self, ratio_geom, torque_ratio, F_s_N):
+        return None  # not measured by the held-groove runs
 
 
 def chain_holding_force(
@@ -377,7 +389,7 @@ class CharacterizationResult:
     ----------
     map
         The :class:`ThrustRatioMap` (``map.source`` names the sources used).
-    thrust_from_source, capacity_from_source
+    thrust_from_source, capacity_from_source, loss_from_source
         Boolean masks: True where the named source (not the literature fallback) answered.
     declined
         The source's declined points with the reason.
@@ -388,6 +400,7 @@ class CharacterizationResult:
     map: ThrustRatioMap
     thrust_from_source: np.ndarray
     capacity_from_source: np.ndarray
+    loss_from_source: np.ndarray
     declined: list = field(default_factory=list)
     wall_s: float = 0.0
 
@@ -427,6 +440,8 @@ def characterize(
     cap = np.empty((ni, nf))
     kap_mask = np.zeros((ni, nl, nf), dtype=bool)
     cap_mask = np.zeros((ni, nf), dtype=bool)
+    loss = np.zeros((ni, nl, nf))
+    loss_mask = np.zeros((ni, nl, nf), dtype=bool)
     total, done = ni * nf * (nl + 1), 0
     for a, ratio in enumerate(grid.ratio_geom):
         for c, force in enumerate(grid.clamping_force_N):
@@ -439,6 +454,11 @@ def characterize(
                 kap_mask[a, b, c] = value is not None
                 kap[a, b, c] = value if value is not None else fallback.thrust_ratio(
                     ratio, lam, force)
+                # asked right after the thrust ratio: a source may answer both from one run
+                value = source.torque_loss(ratio, lam, force)
+                loss_mask[a, b, c] = value is not None
+                loss[a, b, c] = value if value is not None else fallback.torque_loss(
+                    ratio, lam, force)
                 done += 1
                 if progress is not None:
                     progress(done, total)
@@ -447,9 +467,9 @@ def characterize(
         names.append("literature")
     thrust_map = ThrustRatioMap(
         np.array(grid.ratio_geom), np.array(grid.torque_ratio), np.array(grid.clamping_force_N),
-        kap, cap, source="+".join(names),
+        kap, cap, source="+".join(names), torque_loss=loss,
     )
-    return CharacterizationResult(thrust_map, kap_mask, cap_mask,
+    return CharacterizationResult(thrust_map, kap_mask, cap_mask, loss_mask,
                                   list(getattr(source, "declined", [])),
                                   time.perf_counter() - t0)
 

@@ -668,6 +668,10 @@ class ThrustRatioMap:
         Detailed-model torque capacity over ``2 mu F_s r_p / cos(beta)``, shape (n_i, n_f).
     source
         Where the entries come from (``"literature"``, ``"belt_steady+literature"``, ...).
+    torque_loss
+        Torque the variator loses on the primary beyond the preset's own mechanical
+        losses, over ``T_max = c 2 mu F_s r_p / cos(beta)`` (``lambda`` units, >= 0), shape
+        (n_i, n_l, n_f); None is all zeros (the preset's losses alone).
 
     Lookups clamp to the grid and interpolate (tri-)linearly.
     """
@@ -678,6 +682,7 @@ class ThrustRatioMap:
     thrust_ratio: np.ndarray
     capacity_factor: np.ndarray
     source: str = "literature"
+    torque_loss: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         ln_i = np.log(np.asarray(self.ratio_geom, dtype=float))
@@ -695,6 +700,11 @@ class ThrustRatioMap:
             )
         if not (np.all(np.isfinite(kap)) and np.all(kap > 0) and np.all(cap > 0)):
             raise ParameterError("map thrust_ratio and capacity_factor must be finite and > 0")
+        loss = (np.zeros_like(kap) if self.torque_loss is None
+                else np.ascontiguousarray(self.torque_loss, dtype=float))
+        if loss.shape != kap.shape or not (np.all(np.isfinite(loss)) and np.all(loss >= 0)):
+            raise ParameterError(f"map torque_loss must be finite, >= 0 and of shape {kap.shape}")
+        object.__setattr__(self, "torque_loss", loss)
         axes = [v for x in (ln_i, lam, f) for v in (x[0], x[1] - x[0], float(x.size))]
         object.__setattr__(self, "axes", np.array(axes, dtype=float))
         object.__setattr__(self, "thrust_ratio", kap)
@@ -708,12 +718,17 @@ class ThrustRatioMap:
         """Capacity factor at an operating point (bilinear, clamped to the grid)."""
         return _k.map_capacity(ratio_geom, F_s_N, self.axes, self.capacity_factor)
 
+    def loss(self, ratio_geom: float, torque_ratio: float, F_s_N: float) -> float:
+        """Torque loss over ``T_max`` at an operating point (trilinear, clamped)."""
+        return _k.map_kappa(ratio_geom, torque_ratio, F_s_N, self.axes, self.torque_loss)
+
     def to_npz(self, path) -> None:
         """Write the map as an .npz of plain arrays (read back with allow_pickle=False)."""
         np.savez(
             path, ratio_geom=self.ratio_geom, torque_ratio=self.torque_ratio,
             clamping_force_N=self.clamping_force_N, thrust_ratio=self.thrust_ratio,
             capacity_factor=self.capacity_factor, source=np.array(self.source),
+            torque_loss=self.torque_loss,
         )
 
     @classmethod
@@ -724,6 +739,7 @@ class ThrustRatioMap:
                 ratio_geom=d["ratio_geom"], torque_ratio=d["torque_ratio"],
                 clamping_force_N=d["clamping_force_N"], thrust_ratio=d["thrust_ratio"],
                 capacity_factor=d["capacity_factor"], source=str(d["source"]),
+                torque_loss=d["torque_loss"] if "torque_loss" in d.files else None,
             )
 
 
@@ -826,7 +842,8 @@ class _ReducedVariator(DynamicModel):
        Euler, sub-stepped where the thrust ratio's slope in ``i`` makes Ide's law stiff;
     2. the primary speed is advanced by backward Euler (L-stable: the slip mode is
        stiff, micro-slip time constants are tens of microseconds),
-       ``J (w1 - w0)/h = tau_in - T(r_p w1 - r_s w_out) - tau_mech(w1) - tau_pump``,
+       ``J (w1 - w0)/h = tau_in - T(r_p w1 - r_s w_out) - tau_mech(w1) - tau_pump``
+       (``tau_mech`` the preset's ``c0 + c_w |w| + c_T |T|`` plus the map's torque loss),
        solved by a safeguarded Newton iteration; the secondary speed runs linearly
        from the previous input to the present one;
     3. the step's powers are those of the torques acting on the mean speeds, so that
@@ -870,9 +887,10 @@ class _ReducedVariator(DynamicModel):
             thrust_map = shipped_map(params.map_name) if thrust_map == "shipped" else None
         self.thrust_map = thrust_map
         use_map, axes, kap, cap = _map_tables(thrust_map)
+        loss = np.zeros_like(kap) if thrust_map is None else thrust_map.torque_loss
         self._buffer = _k.pack_buffer(
             np.zeros(6), kernel_constants(params),
-            law_coefficients(params.friction_law), axes, kap, cap, use_map,
+            law_coefficients(params.friction_law), axes, kap, cap, loss, use_map,
         )
         self._n_out = self._buffer.size - _k.N_OUTPUTS
         self.reset()

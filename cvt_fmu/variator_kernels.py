@@ -99,7 +99,8 @@ def _cell(x, x0, dx, n):
 
 @njit(cache=True)
 def map_kappa(ratio_geom, torque_ratio, force_N, axes, kap):
-    """Trilinear lookup of the thrust-ratio map, clamped to the grid."""
+    """Trilinear lookup of a (ratio, torque ratio, force) table of the map (the thrust
+    ratio, the torque loss), clamped to the grid."""
     i, wi = _cell(math.log(ratio_geom), axes[0], axes[1], axes[2])
     j, wl = _cell(torque_ratio, axes[3], axes[4], axes[5])
     k, wf = _cell(force_N, axes[6], axes[7], axes[8])
@@ -360,12 +361,15 @@ def pump_torque(c, w_pump, F_p, F_s, q_act):
 
 
 @njit(cache=True)
-def substep(state, c, law, h, J, tau_in, u_a, u_b, F_p, F_s, q_act, mu_factor, sums):
+def substep(state, c, law, h, J, tau_in, u_a, u_b, F_p, F_s, q_act, mu_factor, tau_loss_map,
+            sums):
     """One backward-Euler sub-step of the primary; adds its energies to ``sums``
     (w_end, u_end, tau_out, E_in, E_out, E_slip, E_mech, E_pump).
 
     ``mu_factor`` scales the friction law (the map's capacity factor, 1 without a map),
     so that the transmitted torque and ``torque_capacity`` come from the same friction.
+    ``tau_loss_map`` is the map's torque loss [N.m] (0 without one), booked with the
+    mechanical loss: a drag on the primary like ``c0``.
 
     Energies are booked with the sub-step's end speeds, at which backward Euler takes
     the torques: every dissipative torque times its own end speed is >= 0 (a drag torque
@@ -380,7 +384,7 @@ def substep(state, c, law, h, J, tau_in, u_a, u_b, F_p, F_s, q_act, mu_factor, s
     r_s = state[1] * r_p
     w0 = state[0]
     tau_pump_mag = pump_torque(c, w0, F_p, F_s, q_act)
-    c_drag = c[C_DRAG] + c[C_TORQUE_LOSS] * abs(state[3])
+    c_drag = c[C_DRAG] + c[C_TORQUE_LOSS] * abs(state[3]) + tau_loss_map
     c_belt = 2.0 * min(F_p, F_s) * r_p / c[C_COS_BETA] * mu_factor
     lam = c[C_SIGN_LAMBDA]
     x = solve_primary_speed(
@@ -408,9 +412,14 @@ def substep(state, c, law, h, J, tau_in, u_a, u_b, F_p, F_s, q_act, mu_factor, s
 
 
 @njit(cache=True)
-def advance_kernel(state, c, law, axes, kap, cap, use_map, tau_in, w_out, F_p, F_s, J_x, dt,
-                   out):
-    """One ``advance``: sub-steps, then the step-mean outputs written into ``out``."""
+def advance_kernel(state, c, law, axes, kap, cap, loss, use_map, tau_in, w_out, F_p, F_s, J_x,
+                   dt, out):
+    """One ``advance``: sub-steps, then the step-mean outputs written into ``out``.
+
+    With a map, its torque loss ``loss(i, lambda, F_s) T_max`` (``lambda`` of ``tau_in`` as
+    in Ide's rate, ``T_max = 2 mu c F_s r_p / cos(beta)``) drags the primary through the
+    step: the loss the detailed model showed at that point.
+    """
     n = int(c[C_SUBSTEPS])
     h = dt / n
     J = c[C_J_P] + J_x
@@ -418,16 +427,21 @@ def advance_kernel(state, c, law, axes, kap, cap, use_map, tau_in, w_out, F_p, F
     e_kin_0 = 0.5 * J * state[0] ** 2 + 0.5 * c[C_J_S] * u_prev**2
     mu_cap, mu_gross = c[C_MU_CAP], c[C_MU_GROSS]
     mu_factor = 1.0
+    tau_loss_map = 0.0
     if use_map:
         mu_factor = map_capacity(state[1], F_s, axes, cap)
         mu_cap *= mu_factor
         mu_gross *= mu_factor
+        lam = torque_ratio(tau_in, state[5], F_s, mu_gross, c)
+        t_max = 2.0 * mu_gross * F_s * state[5] / c[C_COS_BETA]
+        tau_loss_map = map_kappa(state[1], lam, F_s, axes, loss) * t_max
     sums = np.zeros(8)
     for j in range(n):
         u_a = u_prev + (w_out - u_prev) * (j / n)
         u_b = u_prev + (w_out - u_prev) * ((j + 1) / n)
         q_act = shift(state, c, h, tau_in, F_p, F_s, mu_gross, use_map, axes, kap)
-        substep(state, c, law, h, J, tau_in, u_a, u_b, F_p, F_s, q_act, mu_factor, sums)
+        substep(state, c, law, h, J, tau_in, u_a, u_b, F_p, F_s, q_act, mu_factor,
+                tau_loss_map, sums)
     state[2], state[4] = w_out, 1.0
     i, r_p = state[1], state[5]
     r_s = i * r_p
@@ -463,14 +477,15 @@ B_AXES = B_LAW + 5
 B_USE_MAP = B_AXES + 9
 B_TABLES = B_USE_MAP + 1
 """Buffer layout: state (6), consts, law (5), axes (9), use-map flag (1), then the
-thrust-ratio table (n_i n_l n_f), the capacity table (n_i n_f) and the outputs (16)."""
+thrust-ratio table (n_i n_l n_f), the capacity table (n_i n_f), the torque-loss table
+(n_i n_l n_f) and the outputs (16)."""
 
 
-def pack_buffer(state, consts, law, axes, kap, cap, use_map: bool) -> np.ndarray:
+def pack_buffer(state, consts, law, axes, kap, cap, loss, use_map: bool) -> np.ndarray:
     """Concatenate a model's arrays into the buffer :func:`advance_buffer` reads."""
     return np.concatenate([
         np.asarray(state, dtype=np.float64), consts, law, axes, [1.0 if use_map else 0.0],
-        np.ravel(kap), np.ravel(cap), np.zeros(N_OUTPUTS),
+        np.ravel(kap), np.ravel(cap), np.ravel(loss), np.zeros(N_OUTPUTS),
     ])
 
 
@@ -482,10 +497,12 @@ def advance_buffer(buf, tau_in, w_out, F_p, F_s, J_x, dt):
     """
     ni, nl, nf = int(buf[B_AXES + 2]), int(buf[B_AXES + 5]), int(buf[B_AXES + 8])
     o_cap = B_TABLES + ni * nl * nf
+    o_loss = o_cap + ni * nf
     kap = buf[B_TABLES:o_cap].reshape((ni, nl, nf))
-    cap = buf[o_cap:o_cap + ni * nf].reshape((ni, nf))
+    cap = buf[o_cap:o_loss].reshape((ni, nf))
+    loss = buf[o_loss:o_loss + ni * nl * nf].reshape((ni, nl, nf))
     advance_kernel(
         buf[B_STATE:B_CONSTS], buf[B_CONSTS:B_LAW], buf[B_LAW:B_AXES], buf[B_AXES:B_USE_MAP],
-        kap, cap, buf[B_USE_MAP] != 0.0, tau_in, w_out, F_p, F_s, J_x, dt,
+        kap, cap, loss, buf[B_USE_MAP] != 0.0, tau_in, w_out, F_p, F_s, J_x, dt,
         buf[buf.size - N_OUTPUTS:],
     )

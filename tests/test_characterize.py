@@ -41,7 +41,8 @@ def test_a_literature_map_reproduces_the_relation_between_grid_points():
 
 @dataclass
 class HalfDeclining:
-    """A source that knows the thrust ratio only at low ratios, and a capacity factor."""
+    """A source that knows the thrust ratio and the loss only at low ratios, and a
+    capacity factor."""
 
     name: str = "fake"
 
@@ -50,6 +51,9 @@ class HalfDeclining:
 
     def capacity_factor(self, ratio_geom, F_s_N):
         return 0.9
+
+    def torque_loss(self, ratio_geom, torque_ratio, F_s_N):
+        return 0.25 * torque_ratio if ratio_geom < 1.0 else None
 
 
 def test_declined_points_are_filled_from_the_literature_and_masked():
@@ -64,6 +68,9 @@ def test_declined_points_are_filled_from_the_literature_and_masked():
     expected = thrust_ratio_literature(grid.ratio_geom[i_hi], grid.torque_ratio[1])
     assert result.map.thrust_ratio[i_hi, 1, 0] == pytest.approx(expected)
     assert result.capacity_from_source.all()
+    assert np.array_equal(result.loss_from_source, result.thrust_from_source)
+    assert np.all(result.map.torque_loss[~low] == 0.0)  # the preset's own losses alone
+    assert result.map.torque_loss[0, 1, 0] == pytest.approx(0.25 * grid.torque_ratio[1])
     assert result.map.source == "fake+literature"
     assert calls[-1][0] == calls[-1][1]  # the progress reached the total
 

@@ -27,6 +27,7 @@ from cvt_fmu.variator import (
     radii_from_ratio,
     shift_flow_available_m3_s,
     shift_rate_limits_per_s,
+    shipped_map,
     thrust_ratio_literature,
     torque_capacity_Nm,
     traction_coefficient,
@@ -213,6 +214,39 @@ def test_power_balance_closes_with_substeps_and_for_the_chain():
     params = dataclasses.replace(COMPACT_CAR_CHAIN, substeps=5)
     res = energy_residuals(ChainVariator(params), launch_and_shift(params))
     assert res.max() < 1e-6
+
+
+def with_torque_loss(thrust_map, fraction):
+    """The same map with a uniform torque loss of ``fraction`` of T_max."""
+    return dataclasses.replace(thrust_map, torque_loss=np.full_like(thrust_map.thrust_ratio,
+                                                                    fraction))
+
+
+def test_a_maps_torque_loss_drags_the_primary_and_the_books_still_close():
+    shipped = shipped_map(BELT.map_name)
+    lossy = with_torque_loss(shipped, 0.1)
+    seq = [hold_inputs(1.0, 80.0, 150.0)] * 200
+    plain, dragged = (run(BeltVariator(BELT, thrust_map=m, ratio_geom_start=1.0), seq)[-1]
+                      for m in (shipped, lossy))
+    # the belt carries 0.1 T_max less (less the preset's c_T share of it), so the output
+    # loses that times the ratio, and the mechanical loss books it at the primary speed
+    u = seq[0]
+    r_p, _ = radii_from_ratio(dragged["ratio_geom"], BELT)
+    t_max = torque_capacity_Nm(u["F_s"], r_p, gross_slip_mu(BELT.friction_law),
+                               BELT.half_sheave_angle_rad) * shipped.capacity(1.0, u["F_s"])
+    lam = u["tau_in"] / t_max
+    expected_loss = 0.1 * t_max * (1.0 - BELT.torque_loss_fraction) * dragged["ratio_geom"]
+    assert plain["tau_out"] - dragged["tau_out"] == pytest.approx(expected_loss, rel=0.005)
+    assert dragged["P_mech_loss"] - plain["P_mech_loss"] == pytest.approx(
+        0.1 * t_max * dragged["w_in"], rel=0.03)
+    assert 0.0 < lam < 1.0
+    res = energy_residuals(BeltVariator(BELT, thrust_map=lossy), launch_and_shift())
+    assert res.max() < 1e-6
+
+
+def test_a_map_with_a_negative_torque_loss_is_refused():
+    with pytest.raises(ParameterError, match="torque_loss"):
+        with_torque_loss(shipped_map(BELT.map_name), -0.01)
 
 
 def test_the_power_in_is_tau_in_times_w_in_and_losses_add_up():

@@ -94,6 +94,7 @@ def run(args) -> int:
         "thrust_entries": int(result.thrust_from_source.size),
         "capacity_entries_from_source": int(result.capacity_from_source.sum()),
         "capacity_entries": int(result.capacity_from_source.size),
+        "loss_entries_from_source": int(result.loss_from_source.sum()),
         "declined": len(result.declined),
         "declined_examples": [list(map(str, d)) for d in result.declined[:3]],
         "declined_reasons": _reason_counts(result.declined),
