@@ -68,6 +68,8 @@ __all__ = [
     "wrap_passages",
     "clamped_trial",
     "clamping_to_carry_N",
+    "carried_excess_Nm",
+    "bisect_carrying",
 ]
 
 Groove = Literal["fixed", "clamped", "primary_held"]
@@ -945,6 +947,47 @@ def clamped_trial(
                            for f in fields(ChainOutputs)})
 
 
+def carried_excess_Nm(
+    params: ChainCVTParameters, tau_in_Nm: float, F_p_N: float, *,
+    fraction: float = 0.9, record: list | None = None, **trial,
+) -> float:
+    """How far the chain's torque on the driver exceeds ``fraction * tau_in_Nm`` [N m].
+
+    One :func:`clamped_trial` (``trial`` passes its keywords): ``-tau_chain_in_Nm -
+    fraction * tau_in_Nm`` over the trial's window; the chain carries ``tau_in_Nm`` at
+    ``F_p_N`` when it is >= 0. The fraction is below 1 because the ratio is still
+    drifting at the end of a short trial, which keeps the driver accelerating a little
+    even when the chain holds. ``record``, if given, gets ``(tau_in_Nm, F_p_N, outputs)``
+    appended.
+    """
+    check_range("fraction", fraction, low=0.0, high=1.0, low_inclusive=False)
+    out = clamped_trial(params, tau_in_Nm, F_p_N, **trial)
+    if record is not None:
+        record.append((tau_in_Nm, F_p_N, out))
+    return -out.tau_chain_in_Nm - fraction * tau_in_Nm
+
+
+def bisect_carrying(
+    excess: Callable[[float], float], x_carried: float, x_slipping: float, iterations: int,
+) -> tuple[tuple[float, float | None], tuple[float, float | None]]:
+    """Halve the bracket between a value that carries and one that does not.
+
+    ``excess(x) >= 0`` means carried (:func:`carried_excess_Nm`); the ends are taken as
+    given, not evaluated. Returns ``((x_carried, excess), (x_slipping, excess))`` of the
+    last bracket, an excess None where that end was never evaluated.
+    """
+    check_range("iterations", iterations, low=0, high=60)
+    carried, slipping = (x_carried, None), (x_slipping, None)
+    for _ in range(int(iterations)):
+        mid = 0.5 * (carried[0] + slipping[0])
+        e = excess(mid)
+        if e >= 0.0:
+            carried = (mid, e)
+        else:
+            slipping = (mid, e)
+    return carried, slipping
+
+
 def clamping_to_carry_N(
     params: ChainCVTParameters,
     tau_in_Nm: float,
@@ -957,31 +1000,22 @@ def clamping_to_carry_N(
 ) -> float:
     """The smallest driver clamping force [N] at which the chain carries ``tau_in_Nm``.
 
-    Bisects ``F_p`` between ``F_low_N`` and ``F_high_N`` on :func:`clamped_trial`
-    (``trial`` passes its keywords): carried when the chain's mean torque on the driver
-    over the trial's window reaches ``fraction * tau_in_Nm``. The fraction is below 1
-    because the ratio is still drifting at the end of a short trial, which keeps the
-    driver accelerating a little even when the chain holds. Returns the upper end of the
-    last bracket (within ``(F_high - F_low) / 2**iterations``).
+    Bisects ``F_p`` between ``F_low_N`` and ``F_high_N`` (:func:`bisect_carrying`) on
+    :func:`carried_excess_Nm` (``trial`` passes :func:`clamped_trial`'s keywords):
+    carried when the chain's mean torque on the driver over the trial's window reaches
+    ``fraction * tau_in_Nm``. Returns the upper end of the last bracket (within
+    ``(F_high - F_low) / 2**iterations``).
     """
-    check_range("fraction", fraction, low=0.0, high=1.0, low_inclusive=False)
     check_range("F_low_N", F_low_N, low=0.0, high=F_high_N, unit="N")
 
-    def carries(f_p: float) -> bool:
-        out = clamped_trial(params, tau_in_Nm, f_p, **trial)
-        return -out.tau_chain_in_Nm >= fraction * tau_in_Nm
+    def excess(f_p: float) -> float:
+        return carried_excess_Nm(params, tau_in_Nm, f_p, fraction=fraction, **trial)
 
-    if not carries(F_high_N):
+    if excess(F_high_N) < 0.0:
         raise ParameterError(
             f"F_high_N = {F_high_N!r} N does not carry tau_in_Nm = {tau_in_Nm!r} N m"
         )
-    lo, hi = F_low_N, F_high_N
-    for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        if carries(mid):
-            hi = mid
-        else:
-            lo = mid
+    (hi, _), _ = bisect_carrying(excess, F_high_N, F_low_N, iterations)
     return hi
 
 
