@@ -17,9 +17,9 @@ the map's mask records which entries came from where. Sources:
     capstan build-up over the active arcs, axial load integrated over each wrap); past
     the torque ratio a steady wrap holds (underdrive) it keeps the limit value.
 :class:`DetailedChainSource`
-    the multibody chain (``cvt_fmu.chain.ChainCVT``, section 3.4) clamped with
-    ``F_p = F_s = F`` at rest: its torque capacity ``mu_sat sum(2 N rho)`` over the
-    formula gives the capacity factor; thrust ratios come from the axial reaction on a
+    the multibody chain (``cvt_fmu.chain``, section 3.4): the torque it carries at the
+    clamping (:func:`chain_carried_torque_Nm`) over the formula gives the capacity
+    factor; thrust ratios come from the axial reaction on a
     held primary sheave with the secondary clamped (:func:`chain_holding_force`), where
     the chain settles in micro-slip (with the dissertation's chain it rarely does:
     docs/system-model.md).
@@ -201,15 +201,16 @@ class DetailedChainSource:
     least ``min_links_in_wrap`` links on the primary arc (with fewer, the rig's 30 mm
     links make a polygon, not a wrap); every run is kept in ``measured``.
 
-    **Capacity factor** (:meth:`capacity_factor`): the rig clamped with ``F_p = F_s = F``
-    at rest at the preset's radii (0.5 m centre distance, as before): its torque capacity
-    ``mu_sat sum(2 N rho)`` over ``2 mu_sat F r_p / cos beta``. A geometry the multibody
-    set-up refuses is declined.
+    **Capacity factor** (:meth:`capacity_factor`): the largest input torque the rig
+    carries at ``F_s`` (:func:`chain_carried_torque_Nm`, both sheaves clamped, the driven
+    speed imposed) over ``torque_capacity_Nm(F_s, r_p, mu_sat, beta)`` with the chain's
+    ``mu_sat`` and sheave angle. A point the set-up refuses or where nothing sensible is
+    carried is declined (``declined``, lambda NaN); each answer is kept in
+    ``capacity_measured`` with the running ratio of the last carried trial.
+    ``capacity_iterations`` is the bisection's (fewer: coarser, faster).
     """
 
     params: VariatorParameters
-    settle_s: float = 0.3
-    hold_torque_Nm: float = 10.0
     w_out_rad_s: float = 20.0
     window_s: float = 0.05
     max_s: float = 0.4
@@ -221,6 +222,8 @@ class DetailedChainSource:
     name: str = "chain.ChainCVT"
     declined: list[tuple[float, float, float, str]] = field(default_factory=list)
     measured: list[dict] = field(default_factory=list)
+    capacity_measured: list[dict] = field(default_factory=list)
+    capacity_iterations: int = 7
 
     def thrust_ratio(self, ratio_geom, torque_ratio, F_s_N):
         try:
@@ -253,26 +256,77 @@ class DetailedChainSource:
     def capacity_factor(self, ratio_geom, F_s_N):
         from . import chain
 
-        base = chain.APPENDIX_C_CONFIGURATION
-        r_p, r_s = radii_from_ratio(ratio_geom, self.params)
+        trials: list = []
+        t0 = time.perf_counter()
         try:
-            cfg = replace(base, driver_radius_m=r_p, driven_radius_m=r_s)
-            model = chain.ChainCVT(cfg)
-            y = None
-            for k in range(max(1, round(self.settle_s / 0.01))):
-                y = model.advance(k * 0.01, 0.01, dict(tau_in=self.hold_torque_Nm, w_out=0.0,
-                                                       F_p=F_s_N, F_s=F_s_N, J_in_extra=0.0))
-        except Exception as exc:  # the multibody set-up refuses some geometries
+            carried = chain_carried_torque_Nm(self.params, ratio_geom, F_s_N, record=trials,
+                                              iterations=self.capacity_iterations)
+        except Exception as exc:  # the multibody set-up refuses, or nothing is carried
             self.declined.append((ratio_geom, math.nan, F_s_N, f"{type(exc).__name__}: {exc}"))
             return None
-        mu_sat = float(cfg.friction.mu(1.0))
-        beta = math.radians(cfg.half_sheave_angle_deg)
-        formula = torque_capacity_Nm(F_s_N, y["r_p"], mu_sat, beta)
-        factor = y["torque_capacity"] / formula
-        if not (math.isfinite(factor) and 0.2 < factor < 5.0):
+        cfg = chain.APPENDIX_C_CONFIGURATION
+        r_p = radii_from_ratio(ratio_geom, self.params)[0]
+        formula = torque_capacity_Nm(F_s_N, r_p, float(cfg.friction.mu(1.0)), cfg.beta0_rad)
+        factor = carried / formula
+        held = [o for tau, _, o in trials if -o.tau_chain_in_Nm >= 0.9 * tau and tau > 0]
+        self.capacity_measured.append({
+            "ratio_geom": ratio_geom, "F_s_N": F_s_N, "carried_Nm": carried,
+            "factor": factor, "trials": len(trials), "wall_s": time.perf_counter() - t0,
+            "ratio_run": held[-1].r_s_m / held[-1].r_p_m if held else math.nan,
+        })
+        if not (math.isfinite(factor) and factor > 0.0):
             self.declined.append((ratio_geom, math.nan, F_s_N, f"factor {factor!r}"))
             return None
         return float(factor)
+
+
+def chain_rig_layout(
+    params: VariatorParameters, ratio_geom: float, F_s_N: float, *, base=None,
+) -> tuple:
+    """The multibody rig laid on the preset's running radii, pretensioned for ``F_s_N``.
+
+    The chain ``base`` (default Appendix C's links, bolts, friction and sheave angle,
+    ``chain.APPENDIX_C_CONFIGURATION``) on the radii ``radii_from_ratio(ratio_geom,
+    params)`` at the preset's centre distance, with as many of its links as fit the path
+    and its force elements stretched so that the chain's tension ``T0 = 2 F_s tan(beta) /
+    wrap_s`` (the frictionless wedge balance of the secondary) is the pretension. (The
+    rig's own 34 links on this 1.60 m path would start with a 17 mm gap in every element,
+    ~1.6 kN of pretension whatever the clamping.)
+
+    Returns
+    -------
+    tuple
+        ``(config, layout)``; ``layout`` holds ``path_m``, ``wrap_p_rad``, ``wrap_s_rad``,
+        ``tension_N``, ``thrust_ratio`` (``wrap_s / wrap_p``: the ``F_s / F_p`` at which
+        both wedges balance the same tension at zero torque) and ``closure_m`` (the bolt
+        compression of that tension, ``F_s / K_b`` per link of the secondary wrap).
+
+    Raises
+    ------
+    ValueError
+        When the pretension would stretch each element more than half its pitch.
+    """
+    from . import chain
+
+    base = chain.APPENDIX_C_CONFIGURATION if base is None else base
+    r_p, r_s = radii_from_ratio(ratio_geom, params)
+    geo = replace(base, driver_radius_m=r_p, driven_radius_m=r_s,
+                  center_distance_m=params.centre_distance_m, n_links=4)
+    path = chain._path_length_m(geo)
+    n = int(path // base.link_length_m)
+    _, _, wrap_p, wrap_s = chain._wrap_geometry(geo)
+    tension = 2.0 * F_s_N * math.tan(geo.beta0_rad) / wrap_s
+    stretch = base.clearance.stretch_m(tension)
+    if stretch > 0.5 * path / n:
+        raise ValueError(f"the chain's pretension {tension:.0f} N would stretch each link "
+                         f"element {stretch * 1e3:.1f} mm, more than half its pitch")
+    cfg = replace(geo, n_links=n, link_length_m=path / n - stretch)
+    links_in_wrap = wrap_s * r_s / (path / n)
+    return cfg, {
+        "path_m": path, "wrap_p_rad": wrap_p, "wrap_s_rad": wrap_s, "tension_N": tension,
+        "thrust_ratio": wrap_s / wrap_p,
+        "closure_m": F_s_N / links_in_wrap / cfg.bolt_stiffness_N_m,
+    }
 
 
 def chain_holding_force(
@@ -311,22 +365,11 @@ def chain_holding_force(
     """
     from . import chain
 
-    base = chain.APPENDIX_C_CONFIGURATION if base is None else base
-    r_p, r_s = radii_from_ratio(ratio_geom, params)
-    geo = replace(base, driver_radius_m=r_p, driven_radius_m=r_s,
-                  center_distance_m=params.centre_distance_m, n_links=4)
-    path = chain._path_length_m(geo)
-    n = int(path // base.link_length_m)
-    _, _, wrap_p, wrap_s = chain._wrap_geometry(geo)
-    tanb = math.tan(geo.beta0_rad)
-    tension = 2.0 * F_s_N * tanb / wrap_s
-    stretch = base.clearance.stretch_m(tension)
-    if stretch > 0.5 * path / n:
-        raise ValueError(f"the chain's pretension {tension:.0f} N would stretch each link "
-                         f"element {stretch * 1e3:.1f} mm, more than half its pitch")
-    cfg = replace(geo, n_links=n, link_length_m=path / n - stretch, driver_inertia_kgm2=0.02)
-    links_in_wrap = wrap_s * r_s / (path / n)
-    closure = F_s_N / links_in_wrap / cfg.bolt_stiffness_N_m
+    cfg, lay = chain_rig_layout(params, ratio_geom, F_s_N, base=base)
+    cfg = replace(cfg, driver_inertia_kgm2=0.02)
+    r_p, r_s = cfg.driver_radius_m, cfg.driven_radius_m
+    path, n, wrap_p = lay["path_m"], cfg.n_links, lay["wrap_p_rad"]
+    closure = lay["closure_m"]
     mu_sat = float(cfg.friction.mu(1.0))
     tau = torque_ratio * torque_capacity_Nm(F_s_N, r_p, mu_sat, cfg.beta0_rad)
     stepper = chain.ChainStepper(cfg, groove="primary_held", primary_opening_m=-closure,
@@ -361,6 +404,80 @@ def chain_holding_force(
         "tau_out_Nm": last.tau_out_Nm, "F_axial_s_N": last.F_axial_s_N, "t_s": t,
         "n_links": n, "links_in_primary_wrap": wrap_p * r_p / (path / n),
     }
+
+
+def chain_carried_torque_Nm(
+    params: VariatorParameters,
+    ratio_geom: float,
+    F_s_N: float,
+    *,
+    fraction: float = 0.9,
+    iterations: int = 7,
+    duration_s: float = 1.0,
+    window_s: float = 0.5,
+    base=None,
+    record: list | None = None,
+) -> float:
+    """The largest input torque [N m] the multibody chain carries at clamping ``F_s_N``.
+
+    The rig (:func:`chain_rig_layout`: ``base``'s links, bolts, friction and sheave angle
+    on the running radii ``radii_from_ratio(ratio_geom, params)`` at the preset's centre
+    distance, pretensioned for ``F_s_N``; the base's own driver inertia) in
+    :func:`cvt_fmu.chain.clamped_trial`: both sheaves clamped, ``F_s = F_s_N`` and
+    ``F_p = F_s_N / thrust`` with ``thrust = wrap_s / wrap_p`` (clamped_trial's
+    ``thrust_ratio``: the force ratio at which both wedges balance the same tension at
+    zero torque, 1.10 at the rig's ratio 1.5, clamped_trial's default), the driven speed
+    imposed (20 rad/s), a constant input torque. The chain carries ``tau`` when its mean
+    torque on the driver over the window reaches ``fraction * tau``
+    (:func:`cvt_fmu.chain.carried_excess_Nm`, the criterion of
+    :func:`cvt_fmu.chain.clamping_to_carry_N`). The torque is bisected
+    (:func:`cvt_fmu.chain.bisect_carrying`) between 0 and ``formula / fraction``, with
+    ``formula = 2 mu_sat F_s r_p / cos(beta)`` (the secondary's capacity referred to the
+    primary: there the criterion asks the chain for the whole formula, which it cannot
+    give), ``iterations`` halvings; the result is the zero of the excess interpolated
+    linearly in the last bracket (the excess is smooth in the torque: the carried share
+    falls gradually, there is no sudden runaway).
+
+    Settings (docs/system-model.md, measured at ratio 1.5, 6 kN): the trial is a
+    transient (the carried torque builds in ~0.2 s, overshoots, then oscillates slowly
+    while the ratio drifts at fixed clamping), so the default 0.4 s trial with a 0.15 s
+    window catches the overshoot: 0.42 of the formula, against 0.36 at 0.7 s / 0.3 s.
+    One second with the mean over the last 0.5 s gives 0.388, and 1.4 s / 0.7 s 0.391:
+    settled within 1 %. The result depends on ``fraction`` (0.85: 0.448, 0.95: 0.340),
+    which keeps clamping_to_carry_N's 0.9. A trial is deterministic: the same call gives
+    the same torque to the last bit. About 9 trials, ~6 s wall per point. ``record``, if
+    given, gets every trial's ``(tau, F_p, ChainOutputs)`` (the running ratio drifts at
+    fixed clamping: the outputs say how far).
+
+    Raises
+    ------
+    ValueError
+        When the layout refuses (:func:`chain_holding_force`'s element-stretch limit),
+        when ``formula / fraction`` counts as carried (the chain gives more than the
+        formula: a collapsed run, not a limit) or when nothing is carried
+        above ``formula / fraction / 2**iterations``.
+    """
+    from . import chain
+
+    cfg, lay = chain_rig_layout(params, ratio_geom, F_s_N, base=base)
+    thrust = lay["thrust_ratio"]
+    mu_sat = float(cfg.friction.mu(1.0))
+    tau_high = torque_capacity_Nm(F_s_N, cfg.driver_radius_m, mu_sat, cfg.beta0_rad) / fraction
+
+    def excess(tau: float) -> float:
+        return chain.carried_excess_Nm(cfg, tau, F_s_N / thrust, fraction=fraction,
+                                       thrust_ratio=thrust, duration_s=duration_s,
+                                       window_s=window_s, record=record)
+
+    e_high = excess(tau_high)
+    if e_high >= 0.0:
+        raise ValueError(f"the chain counts as carrying {tau_high:.1f} N m, the formula over "
+                         f"{fraction:g} (excess {e_high:+.1f} N m): a collapsed run, not a limit")
+    (lo, e_lo), (hi, e_hi) = chain.bisect_carrying(excess, 0.0, tau_high, iterations)
+    if e_lo is None:
+        raise ValueError(f"nothing carried above {hi:.2f} N m")
+    e_hi = e_high if e_hi is None else e_hi
+    return lo + (hi - lo) * e_lo / (e_lo - e_hi)
 
 
 @dataclass

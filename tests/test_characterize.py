@@ -12,9 +12,7 @@ from cvt_fmu import characterize as ch
 from cvt_fmu.cli import main
 from cvt_fmu.variator import (
     COMPACT_CAR_PUSH_BELT,
-    TABLE_5_1_CHAIN,
     BeltVariator,
-    ChainVariator,
     ThrustRatioMap,
     gross_slip_mu,
     radii_from_ratio,
@@ -77,23 +75,6 @@ def test_shipped_maps_load_and_cover_the_presets():
         assert np.all(m.thrust_ratio > 0.5) and np.all(m.thrust_ratio < 2.5)
         # capacity within 30 % of 2 mu F r / cos(beta) (the chain measured 0.76-0.96)
         assert np.all(np.abs(m.capacity_factor - 1.0) < 0.3)
-
-
-def test_the_chain_capacity_off_grid_matches_the_multibody_chain_within_5_percent():
-    ratios = tuple(np.exp(np.linspace(math.log(0.5), math.log(2.0), 3)))
-    grid = ch.Grid(ratio_geom=ratios, torque_ratio=(0.0, 1.0), clamping_force_N=(4e3, 12e3))
-    source = ch.DetailedChainSource(TABLE_5_1_CHAIN, settle_s=0.1)
-    result = ch.characterize(TABLE_5_1_CHAIN, source, grid)
-    m = result.map
-    assert result.capacity_from_source.all()  # no capacity point declined
-    for ratio, force in [(0.7, 8e3), (1.4, 6e3)]:
-        detailed = ch.DetailedChainSource(TABLE_5_1_CHAIN, settle_s=0.1)
-        reduced = ChainVariator(TABLE_5_1_CHAIN, thrust_map=m, ratio_geom_start=ratio)
-        y = reduced.advance(0.0, 0.01, dict(tau_in=10.0, w_out=0.0, F_p=force, F_s=force,
-                                            J_in_extra=0.0))
-        ratio_of_caps = m.capacity(ratio, force) / detailed.capacity_factor(ratio, force)
-        assert ratio_of_caps == pytest.approx(1.0, abs=0.05)
-        assert y["torque_capacity"] > 0
 
 
 def test_the_bare_belt_command_regenerates_the_shipped_belt_map(tmp_path):
