@@ -92,14 +92,19 @@ class Grid:
 
 
 def default_grid(params: VariatorParameters, *, n_ratio: int = 7, n_lambda: int = 6,
-                 n_force: int = 4, force_max_N: float = 40e3) -> Grid:
-    """A grid spanning the preset's ratio range, lambda 0-1 and forces to ``force_max_N``."""
+                 n_force: int = 4, force_max_N: float = 40e3,
+                 force_min_N: float | None = None) -> Grid:
+    """A grid spanning the preset's ratio range, lambda 0-1 and forces to ``force_max_N``
+    (from ``force_min_N``, default ``force_max_N / n_force``)."""
     check_range("force_max_N", force_max_N, low=1e3, high=5e5, unit="N")
+    force_min_N = force_max_N / n_force if force_min_N is None else force_min_N
+    check_range("force_min_N", force_min_N, low=0.0, high=force_max_N, low_inclusive=False,
+                unit="N")
     ln_i = np.linspace(math.log(params.ratio_geom_min), math.log(params.ratio_geom_max), n_ratio)
     return Grid(
         ratio_geom=tuple(np.exp(ln_i).tolist()),
         torque_ratio=tuple(np.linspace(0.0, 1.0, n_lambda).tolist()),
-        clamping_force_N=tuple(np.linspace(force_max_N / n_force, force_max_N, n_force).tolist()),
+        clamping_force_N=tuple(np.linspace(force_min_N, force_max_N, n_force).tolist()),
     )
 
 
