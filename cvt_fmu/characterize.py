@@ -450,7 +450,7 @@ def chain_carried_torque_Nm(
     One second with the mean over the last 0.5 s gives 0.388, and 1.4 s / 0.7 s 0.391:
     settled within 1 %. The result depends on ``fraction`` (0.85: 0.448, 0.95: 0.340),
     which keeps clamping_to_carry_N's 0.9. A trial is deterministic: the same call gives
-    the same torque to the last bit. About 9 trials, ~6 s wall per point. ``record``, if
+    the same torque to the last bit. 8 trials, ~6 s wall per point. ``record``, if
     given, gets every trial's ``(tau, F_p, ChainOutputs)`` (the running ratio drifts at
     fixed clamping: the outputs say how far).
 
