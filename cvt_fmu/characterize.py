@@ -457,7 +457,7 @@ def chain_carried_torque_Nm(
     Raises
     ------
     ValueError
-        When the layout refuses (:func:`chain_holding_force`'s element-stretch limit),
+        When the layout refuses (:func:`chain_rig_layout`'s element-stretch limit),
         when ``formula / fraction`` counts as carried (the chain gives more than the
         formula: a collapsed run, not a limit) or when nothing is carried
         above ``formula / fraction / 2**iterations``.
