@@ -609,8 +609,8 @@ class ShippedMap:
         The variator the map is characterised for (its ``map_name`` is the map's name).
     source
         ``"detailed"`` (the kind's detailed source) or ``"literature"``.
-    n_lambda, force_max_N
-        Grid settings of :func:`default_grid` (7 ratios and 4 forces in all maps).
+    n_ratio, n_lambda, n_force, force_min_N, force_max_N
+        Grid settings of :func:`default_grid`.
     why
         Why this source: the detailed models are the dissertation's rigs, which the
         compact-car units lie outside (docs/system-model.md).
@@ -618,12 +618,17 @@ class ShippedMap:
 
     preset: VariatorParameters
     source: Literal["detailed", "literature"]
+    n_ratio: int = 7
     n_lambda: int = 6
+    n_force: int = 4
+    force_min_N: float | None = None
     force_max_N: float = 40e3
     why: str = ""
 
     def grid(self) -> Grid:
-        return default_grid(self.preset, n_lambda=self.n_lambda, force_max_N=self.force_max_N)
+        return default_grid(self.preset, n_ratio=self.n_ratio, n_lambda=self.n_lambda,
+                            n_force=self.n_force, force_min_N=self.force_min_N,
+                            force_max_N=self.force_max_N)
 
 
 SHIPPED_MAPS: dict[str, ShippedMap] = {
@@ -638,9 +643,11 @@ SHIPPED_MAPS: dict[str, ShippedMap] = {
         TABLE_5_4_BELT, "detailed", n_lambda=21,
         why="the reduced counterpart of the dissertation's belt rig: its steady wrap"),
     "table_5_1_chain": ShippedMap(
-        TABLE_5_1_CHAIN, "detailed", force_max_N=8e3,
+        # 13 ratios: the carried torque has structure narrower than 7 resolve; 4.5-7.5 kN:
+        # the rig's elements refuse 8 kN in overdrive, below 4 kN its answers are erratic
+        TABLE_5_1_CHAIN, "detailed", n_ratio=13, force_min_N=4.5e3, force_max_N=7.5e3,
         why="the reduced counterpart of the dissertation's chain rig: the torque the "
-            "multibody chain carries"),
+            "multibody chain carries, its holding force and its loss"),
 }
 """Map name (``VariatorParameters.map_name``) -> how its shipped map is made."""
 

@@ -81,7 +81,9 @@ def test_each_shipped_map_loads_and_covers_its_presets_ratio_range(name):
     assert preset.map_name == name  # the preset reads the map made for it
     assert m.ratio_geom[0] == pytest.approx(preset.ratio_geom_min)
     assert m.ratio_geom[-1] == pytest.approx(preset.ratio_geom_max)
-    assert m.clamping_force_N[-1] == pytest.approx(ch.SHIPPED_MAPS[name].force_max_N)
+    grid = ch.SHIPPED_MAPS[name].grid()  # made on the grid its settings say
+    for axis in ("ratio_geom", "torque_ratio", "clamping_force_N"):
+        assert np.allclose(getattr(m, axis), getattr(grid, axis), rtol=1e-12), axis
     assert np.all(m.thrust_ratio > 0.3) and np.all(m.thrust_ratio < 2.5)
     assert np.all(m.capacity_factor > 0.1) and np.all(m.capacity_factor <= 1.2)
 

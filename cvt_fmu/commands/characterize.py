@@ -37,14 +37,18 @@ def register(subparsers) -> None:
                         "for the dissertation's rigs)")
     p.add_argument("--preset", metavar="NAME",
                    help="variator preset (default: the compact-car unit of KIND)")
-    p.add_argument("--ratios", type=int, default=7, help="grid points in ratio (default 7)")
+    p.add_argument("--ratios", type=int, default=None,
+                   help="grid points in ratio (default: the shipped map's, 7 or 13)")
     p.add_argument("--lambdas", type=int, default=None,
                    help="grid points in torque ratio (default: the shipped map's, 6 or 21)")
-    p.add_argument("--forces", type=int, default=4,
-                   help="grid points in clamping force (default 4)")
+    p.add_argument("--forces", type=int, default=None,
+                   help="grid points in clamping force (default: the shipped map's, 4)")
     p.add_argument("--force-max", type=float, default=None, metavar="N",
                    help="largest secondary clamping force [N] (default: the shipped map's, "
-                        "40000, or 8000 for the chain rig)")
+                        "40000, or 7500 for the chain rig)")
+    p.add_argument("--force-min", type=float, default=None, metavar="N",
+                   help="smallest secondary clamping force [N] (default: the shipped map's, "
+                        "force-max / forces, or 4500 for the chain rig)")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -61,14 +65,17 @@ def run(args) -> int:
     if params.kind != args.kind:
         raise ParameterError(f"--preset {args.preset} is a {params.kind}, not a {args.kind}")
     shipped = ch.SHIPPED_MAPS[params.map_name]
-    if args.lambdas is None:
-        args.lambdas = shipped.n_lambda
+    for name, default in (("ratios", shipped.n_ratio), ("lambdas", shipped.n_lambda),
+                          ("forces", shipped.n_force)):
+        if getattr(args, name) is None:
+            setattr(args, name, default)
     force_max = shipped.force_max_N if args.force_max is None else args.force_max
+    force_min = shipped.force_min_N if args.force_min is None else args.force_min
     for name in ("ratios", "lambdas", "forces"):
         if not 2 <= getattr(args, name) <= 50:
             raise ParameterError(f"--{name} = {getattr(args, name)} is outside [2, 50]")
     grid = ch.default_grid(params, n_ratio=args.ratios, n_lambda=args.lambdas,
-                           n_force=args.forces, force_max_N=force_max)
+                           n_force=args.forces, force_max_N=force_max, force_min_N=force_min)
     source_choice = args.source or shipped.source
     source_name = args.kind if source_choice == "detailed" else "literature"
     source = ch.SOURCES[source_name](params)
