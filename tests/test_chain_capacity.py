@@ -72,6 +72,9 @@ class CapacityOnly:
     def capacity_factor(self, ratio_geom, F_s_N):
         return self.chain_source.capacity_factor(ratio_geom, F_s_N)
 
+    def torque_loss(self, ratio_geom, torque_ratio, F_s_N):
+        return None
+
 
 def test_off_grid_the_map_gives_the_multibody_chains_torque_within_5_percent():
     # twice as coarse as the TABLE_5_1_CHAIN map's grid (13 ratios, 1.125 kN apart)
