@@ -586,6 +586,9 @@ TABLE_5_1_CHAIN = ChainVariatorParameters(
     piston_area_secondary_m2=0.0070,
     friction_laws=DISSERTATION_CHAIN_LAWS,
     link_pitch_m=0.030035,
+    drag_torque_Nm=0.0,
+    drag_per_speed_Nm_s_rad=0.0,
+    torque_loss_fraction=0.0,
     map_name="table_5_1_chain",
 )
 """The dissertation's chain rig: Table 5.1 (half sheave angle 15 degrees, link length
@@ -593,7 +596,9 @@ TABLE_5_1_CHAIN = ChainVariatorParameters(
 1.4516 / 3.2661 kg.m2, centre distance 0.5 m; Table 5.1's 2.358 kg.m2 is neither) and
 Table 5.3's friction laws. Table 5.1's 34 links of 30 mm (1.02 m) cannot wrap these
 radii at 0.5 m (that needs 1.60 m): the belt length here is the geometric one, 1.60 m.
-Ratio range and hydraulics are project choices."""
+Ratio range and hydraulics are project choices. Its mechanical losses are not parameters
+(all zero): its map (``table_5_1_chain``) holds the torque the multibody chain loses,
+measured with the chain (docs/system-model.md)."""
 
 PRESETS: dict[str, VariatorParameters] = {
     "COMPACT_CAR_PUSH_BELT": COMPACT_CAR_PUSH_BELT,
