@@ -535,12 +535,30 @@ SOURCES = {
 """Source name -> class (each takes the variator parameters)."""
 
 
+_SOURCE_RECORDS = ("declined", "saturated", "measured")
+"""List attributes a source may keep of what it did (the CLI reports them)."""
+
+
+def _ask_at(source: OperatingPointSource, ratio: float, force: float,
+            lambdas: tuple[float, ...]) -> tuple:
+    """One (ratio, force) of the grid: the capacity factor, then the thrust ratio and the
+    loss at each lambda (asked in this order, so that a source may answer the loss from
+    the thrust ratio's run and the thrust ratio from the capacity it just measured), and
+    what the source recorded meanwhile."""
+    before = {n: len(getattr(source, n)) for n in _SOURCE_RECORDS if hasattr(source, n)}
+    cap = source.capacity_factor(ratio, force)
+    rows = [(source.thrust_ratio(ratio, lam, force), source.torque_loss(ratio, lam, force))
+            for lam in lambdas]
+    return cap, rows, {n: getattr(source, n)[k:] for n, k in before.items()}
+
+
 def characterize(
     params: VariatorParameters,
     source: OperatingPointSource,
     grid: Grid,
     *,
     progress: Callable[[int, int], None] | None = None,
+    workers: int = 1,
 ) -> CharacterizationResult:
     """Ask ``source`` at every grid point; fill what it declines from the literature.
 
@@ -554,36 +572,58 @@ def characterize(
         The operating points.
     progress
         Called as ``progress(done, total)`` after each point (the CLI's progress bar).
+    workers
+        Processes to spread the (ratio, force) pairs over (each pair's points run in one
+        process, in order, on a copy of ``source``; its records come back into
+        ``source``). 1 runs in this process.
     """
+    check_range("workers", workers, low=1, high=64)
     t0 = time.perf_counter()
     fallback = LiteratureRelations(params)
-    ni, nl, nf = len(grid.ratio_geom), len(grid.torque_ratio), len(grid.clamping_force_N)
+    lambdas = tuple(grid.torque_ratio)
+    ni, nl, nf = len(grid.ratio_geom), len(lambdas), len(grid.clamping_force_N)
     kap = np.empty((ni, nl, nf))
     cap = np.empty((ni, nf))
     kap_mask = np.zeros((ni, nl, nf), dtype=bool)
     cap_mask = np.zeros((ni, nf), dtype=bool)
     loss = np.zeros((ni, nl, nf))
     loss_mask = np.zeros((ni, nl, nf), dtype=bool)
+    pairs = [(a, c) for a in range(ni) for c in range(nf)]
     total, done = ni * nf * (nl + 1), 0
-    for a, ratio in enumerate(grid.ratio_geom):
-        for c, force in enumerate(grid.clamping_force_N):
-            value = source.capacity_factor(ratio, force)
-            cap_mask[a, c] = value is not None
-            cap[a, c] = value if value is not None else fallback.capacity_factor(ratio, force)
-            done += 1
-            for b, lam in enumerate(grid.torque_ratio):
-                value = source.thrust_ratio(ratio, lam, force)
-                kap_mask[a, b, c] = value is not None
-                kap[a, b, c] = value if value is not None else fallback.thrust_ratio(
-                    ratio, lam, force)
-                # asked right after the thrust ratio: a source may answer both from one run
-                value = source.torque_loss(ratio, lam, force)
-                loss_mask[a, b, c] = value is not None
-                loss[a, b, c] = value if value is not None else fallback.torque_loss(
-                    ratio, lam, force)
-                done += 1
-                if progress is not None:
-                    progress(done, total)
+
+    def fill(a: int, c: int, answer: tuple) -> None:
+        nonlocal done
+        ratio, force = grid.ratio_geom[a], grid.clamping_force_N[c]
+        value, rows, _ = answer
+        cap_mask[a, c] = value is not None
+        cap[a, c] = value if value is not None else fallback.capacity_factor(ratio, force)
+        for b, (k, l_) in enumerate(rows):
+            kap_mask[a, b, c] = k is not None
+            kap[a, b, c] = k if k is not None else fallback.thrust_ratio(ratio, lambdas[b],
+                                                                          force)
+            loss_mask[a, b, c] = l_ is not None
+            loss[a, b, c] = l_ if l_ is not None else fallback.torque_loss(ratio, lambdas[b],
+                                                                            force)
+        done += nl + 1
+        if progress is not None:
+            progress(done, total)
+
+    if workers == 1:
+        for a, c in pairs:
+            fill(a, c, _ask_at(source, grid.ratio_geom[a], grid.clamping_force_N[c], lambdas))
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        # spawn: fresh interpreters (numba loads its cache), no forked threads
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+            futures = [ex.submit(_ask_at, source, grid.ratio_geom[a],
+                                 grid.clamping_force_N[c], lambdas) for a, c in pairs]
+            for (a, c), future in zip(pairs, futures, strict=True):
+                answer = future.result()
+                for name, records in answer[2].items():
+                    getattr(source, name).extend(records)
+                fill(a, c, answer)
     names = [source.name] if (kap_mask.any() or cap_mask.any()) else []
     if not (kap_mask.all() and cap_mask.all()):
         names.append("literature")

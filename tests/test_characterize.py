@@ -267,3 +267,21 @@ def test_the_rig_belt_at_its_maps_holding_force_carries_the_steady_wraps_torque(
         y = reduced.advance(0.0, 0.01, dict(tau_in=0.0, w_out=100.0, F_p=F_p, F_s=F_s,
                                             J_in_extra=0.0))
         assert y["torque_capacity"] == pytest.approx(detailed, rel=0.05)
+
+
+def test_spreading_the_grid_over_processes_gives_the_same_map_and_records():
+    grid = ch.default_grid(BELT, n_ratio=4, n_lambda=11, n_force=2)
+    serial, spread = ch.DetailedBeltSource(BELT), ch.DetailedBeltSource(BELT)
+    one = ch.characterize(BELT, serial, grid)
+    two = ch.characterize(BELT, spread, grid, workers=2)
+    assert np.array_equal(one.map.thrust_ratio, two.map.thrust_ratio)
+    assert np.array_equal(one.map.capacity_factor, two.map.capacity_factor)
+    assert np.array_equal(one.thrust_from_source, two.thrust_from_source)
+    assert serial.saturated and sorted(serial.saturated) == sorted(spread.saturated)
+
+
+def test_cli_refuses_a_bad_worker_count_with_one_line(capsys):
+    assert main(["characterize", "belt", "--workers", "0", "--no-progress",
+                 "--out", "/nonexistent/never.npz"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "workers" in err[0]

@@ -49,6 +49,8 @@ def register(subparsers) -> None:
     p.add_argument("--force-min", type=float, default=None, metavar="N",
                    help="smallest secondary clamping force [N] (default: the shipped map's, "
                         "force-max / forces, or 4500 for the chain rig)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="processes to spread the grid over (default 1)")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -87,7 +89,8 @@ def run(args) -> int:
             bar.n = done
             bar.refresh()
 
-        result = ch.characterize(params, source, grid, progress=progress)
+        result = ch.characterize(params, source, grid, progress=progress,
+                                 workers=args.workers)
     out = Path(args.out) if args.out else ch.shipped_map_path(params.map_name)
     out.parent.mkdir(parents=True, exist_ok=True)
     result.map.to_npz(out)
