@@ -19,10 +19,10 @@ the map's mask records which entries came from where. Sources:
 :class:`DetailedChainSource`
     the multibody chain (``cvt_fmu.chain.ChainCVT``, section 3.4) clamped with
     ``F_p = F_s = F`` at rest: its torque capacity ``mu_sat sum(2 N rho)`` over the
-    formula gives the capacity factor; thrust ratios come from the axial reaction on a
-    held primary sheave with the secondary clamped (:func:`chain_holding_force`), where
-    the chain settles in micro-slip (with the dissertation's chain it rarely does:
-    docs/system-model.md).
+    formula gives the capacity factor; thrust ratios come from Ide's rig method, both
+    sheaves force-controlled and the primary force searched for zero shift rate
+    (:func:`chain_zero_shift_thrust`), with the torque the chain loses on the way
+    (:meth:`DetailedChainSource.torque_loss`).
 
 The physics here is free of progress bars: :func:`characterize` takes a ``progress``
 callback, which the CLI connects to tqdm.
@@ -61,7 +61,7 @@ __all__ = [
     "CharacterizationResult",
     "characterize",
     "default_grid",
-    "chain_holding_force",
+    "chain_zero_shift_thrust",
     "SOURCES",
     "shipped_map_path",
     "ShippedMap",
@@ -193,19 +193,25 @@ class DetailedBeltSource:
 
 @dataclass
 class DetailedChainSource:
-    """Thrust ratios and capacity factors from the multibody chain (``chain.ChainCVT``).
+    """Thrust ratios, torque losses and capacity factors from the multibody chain.
 
-    **Thrust ratio** (:meth:`thrust_ratio`, :func:`chain_holding_force`): the rig's links
-    and bolts (Appendix C) laid on the preset's running radii at the grid's ratio and its
-    centre distance, the secondary clamped with ``F_s``, the primary's movable sheave held
-    (``groove="primary_held"``), the driven speed imposed, ``tau_in = lambda T_max(F_s)``
-    with the chain's own ``mu_sat`` and sheave angle. Once settled, the axial reaction on
-    the held sheave is the force that holds this ratio at this torque: ``kappa = F_p / F_s``.
-    A point is accepted only if it settled (two successive windows agree within
-    ``tolerance``) with the running ratio within ``ratio_tolerance`` of the grid's and
-    moving less than ``max_ratio_drift_per_s``, the slip below ``max_slip``, and at
-    least ``min_links_in_wrap`` links on the primary arc (with fewer, the rig's 30 mm
-    links make a polygon, not a wrap); every run is kept in ``measured``.
+    **Thrust ratio** (:meth:`thrust_ratio`, :func:`chain_zero_shift_thrust`): Ide's rig
+    method. The rig's links and bolts (Appendix C) laid on the preset's running radii at
+    the grid's ratio and its centre distance, both sheaves force-controlled, the driven
+    speed imposed (``w_out_rad_s``), ``tau_in = lambda T_max`` with
+    ``T_max = c(i, F_s) 2 mu_sat F_s r_p / cos(beta)`` (the reduced model's capacity at
+    that point: ``c`` the factor :meth:`capacity_factor` returned for this ``(i, F_s)``,
+    cached in ``capacity_factors``; 1, the fallback's, where it declined or was not
+    asked). ``kappa`` is the ``F_p / F_s`` at which the running ratio does not move
+    (``|rate| < rate_tolerance_per_s`` after ``thrust_settle_s``, measured over
+    ``thrust_window_s``). A point is declined (None, reason in ``declined``) without a
+    bracket in ``k_bracket``, without convergence, or where the chain does not carry the
+    input torque (``-tau_chain_in < carried_fraction tau_in``: the driver runs away).
+    Every search is kept in ``measured``, keyed by ``(ratio, lambda, F_s)``.
+
+    **Torque loss** (:meth:`torque_loss`): for a point :meth:`thrust_ratio` accepted,
+    the torque the chain loses on the primary over ``T_max``,
+    ``(tau_in - tau_out r_p_run / r_s_run) / T_max`` with the converged run's radii.
 
     **Capacity factor** (:meth:`capacity_factor`): the rig clamped with ``F_p = F_s = F``
     at rest at the preset's radii (0.5 m centre distance, as before): its torque capacity
@@ -217,44 +223,79 @@ class DetailedChainSource:
     settle_s: float = 0.3
     hold_torque_Nm: float = 10.0
     w_out_rad_s: float = 20.0
-    window_s: float = 0.05
-    max_s: float = 0.4
-    tolerance: float = 0.02
-    ratio_tolerance: float = 0.05
-    max_slip: float = 0.05
-    min_links_in_wrap: float = 5.0
-    max_ratio_drift_per_s: float = 0.05
+    thrust_settle_s: float = 0.2
+    thrust_window_s: float = 0.2
+    rate_tolerance_per_s: float = 0.003
+    k_bracket: tuple[float, float] = (0.2, 3.0)
+    k_max: float = 5.0
+    carried_fraction: float = 0.9
     name: str = "chain.ChainCVT"
     declined: list[tuple[float, float, float, str]] = field(default_factory=list)
-    measured: list[dict] = field(default_factory=list)
+    measured: dict[tuple[float, float, float], dict] = field(default_factory=dict)
+    capacity_factors: dict[tuple[float, float], float | None] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        # keep what capacity_factor returns per (ratio, F_s): the thrust points at that
+        # (ratio, F_s) apply lambda times the capacity the reduced model will see
+        measure = self.capacity_factor
+
+        def capacity_factor(ratio_geom, F_s_N):
+            factor = measure(ratio_geom, F_s_N)
+            self.capacity_factors[(ratio_geom, F_s_N)] = factor
+            return factor
+
+        capacity_factor.__doc__ = measure.__doc__
+        self.capacity_factor = capacity_factor
+
+    def torque_capacity_Nm(self, ratio_geom: float, F_s_N: float) -> float:
+        """``T_max``: the reduced model's capacity at ``(ratio, F_s)`` with this factor."""
+        from . import chain
+
+        key = (ratio_geom, F_s_N)
+        if key not in self.capacity_factors:
+            self.capacity_factor(ratio_geom, F_s_N)
+        factor = self.capacity_factors[key]
+        base = chain.APPENDIX_C_CONFIGURATION
+        r_p, _ = radii_from_ratio(ratio_geom, self.params)
+        return (1.0 if factor is None else factor) * torque_capacity_Nm(
+            F_s_N, r_p, float(base.friction.mu(1.0)), base.beta0_rad)
 
     def thrust_ratio(self, ratio_geom, torque_ratio, F_s_N):
+        key = (ratio_geom, torque_ratio, F_s_N)
+        t_max = self.torque_capacity_Nm(ratio_geom, F_s_N)
+        tau = torque_ratio * t_max
         try:
-            m = chain_holding_force(self.params, ratio_geom, torque_ratio, F_s_N,
-                                    w_out_rad_s=self.w_out_rad_s, window_s=self.window_s,
-                                    max_s=self.max_s, tolerance=self.tolerance)
+            m = chain_zero_shift_thrust(
+                self.params, ratio_geom, tau, F_s_N, w_out_rad_s=self.w_out_rad_s,
+                settle_s=self.thrust_settle_s, window_s=self.thrust_window_s,
+                rate_tolerance_per_s=self.rate_tolerance_per_s, k_bracket=self.k_bracket,
+                k_max=self.k_max)
         except Exception as exc:  # the multibody set-up refuses some geometries
-            self.declined.append((ratio_geom, torque_ratio, F_s_N,
-                                  f"{type(exc).__name__}: {exc}"))
-            return None
-        self.measured.append(m)
-        why = []
-        if not m["settled"]:
-            why.append(f"not settled in {m['t_s']:.2f} s (windows {m['kappa_windows']})")
-        if abs(m["ratio_drift_per_s"]) > self.max_ratio_drift_per_s:
-            why.append(f"ratio drifting {m['ratio_drift_per_s']:+.3f} /s")
-        if abs(m["ratio_run"] / ratio_geom - 1.0) > self.ratio_tolerance:
-            why.append(f"running ratio {m['ratio_run']:.3f}")
-        if abs(m["slip"]) > self.max_slip:
-            why.append(f"slip {m['slip']:.3f}")
-        if m["links_in_primary_wrap"] < self.min_links_in_wrap:
-            why.append(f"{m['links_in_primary_wrap']:.1f} links in the primary wrap")
-        if not 0.2 < m["kappa"] < 5.0:
-            why.append(f"kappa {m['kappa']:.3f}")
-        if why:
-            self.declined.append((ratio_geom, torque_ratio, F_s_N, "; ".join(why)))
+            m = {"kappa": None, "converged": False, "reason": f"{type(exc).__name__}: {exc}"}
+        m = {**m, "torque_ratio": torque_ratio, "T_max_Nm": t_max}
+        reason = m["reason"]
+        if not reason and tau > 0.0 and -m["tau_chain_in_Nm"] < self.carried_fraction * tau:
+            reason = (f"the chain does not carry: {-m['tau_chain_in_Nm']:.1f} of "
+                      f"{tau:.1f} N.m (driver at {m['w_in_rad_s']:.1f} rad/s)")
+        m["accepted"] = not reason
+        m["reason"] = reason
+        self.measured[key] = m
+        if reason:
+            self.declined.append((ratio_geom, torque_ratio, F_s_N, reason))
             return None
         return float(m["kappa"])
+
+    def torque_loss(self, ratio_geom, torque_ratio, F_s_N):
+        """Torque lost on the primary over ``T_max`` at a point :meth:`thrust_ratio` took.
+
+        ``(tau_in - tau_out r_p_run / r_s_run) / T_max`` from the converged run (its
+        running radii); None where the point was declined or not measured.
+        """
+        m = self.measured.get((ratio_geom, torque_ratio, F_s_N))
+        if m is None or not m["accepted"]:
+            return None
+        lost = m["tau_in_Nm"] - m["tau_out_Nm"] * m["r_p_run_m"] / m["r_s_run_m"]
+        return float(lost / m["T_max_Nm"])
 
     def capacity_factor(self, ratio_geom, F_s_N):
         from . import chain
@@ -281,39 +322,24 @@ class DetailedChainSource:
         return float(factor)
 
 
-def chain_holding_force(
-    params: VariatorParameters,
-    ratio_geom: float,
-    torque_ratio: float,
-    F_s_N: float,
-    *,
-    w_out_rad_s: float = 20.0,
-    window_s: float = 0.05,
-    max_s: float = 0.4,
-    tolerance: float = 0.02,
-    base=None,
-) -> dict:
-    """The primary force that holds ``ratio_geom`` at ``lambda`` in the multibody chain.
+def _rig_chain_layout(params: VariatorParameters, ratio_geom: float, F_s_N: float, *,
+                      base=None) -> dict:
+    """The rig's chain laid on the preset's running radii at ``ratio_geom``.
 
     The chain (``base``, default Appendix C's links, bolts, friction and sheave angle) is
-    laid on the running radii ``radii_from_ratio(ratio_geom, params)`` at the preset's
-    centre distance, with as many of its links as fit and its force elements stretched
-    so that the chain's tension ``T0 = 2 F_s tan(beta) / wrap_s`` (the frictionless
-    wedge balance of the secondary) is the pretension; the held primary groove is closed
-    by the bolt compression this tension gives (``F_s / K_b`` per link of the secondary
-    wrap), so that the links run near the reference radii. The secondary is clamped with
-    ``F_s``, the driven speed imposed, the driver's inertia 0.02 kg m2 (it only sets how
-    fast the speed settles), ``tau_in = lambda 2 mu_sat F_s r_p / cos(beta)``. Windows of
-    ``window_s`` run until the mean thrust ratio of two successive windows agrees within
-    ``tolerance`` (at least three windows), or ``max_s``.
+    laid on ``radii_from_ratio(ratio_geom, params)`` at the preset's centre distance, with
+    as many of its links as fit and its force elements stretched so that the chain's
+    tension ``T0 = 2 F_s tan(beta) / wrap_s`` (the frictionless wedge balance of the
+    secondary) is the pretension. The driver's inertia is 0.02 kg m2 (it only sets how
+    fast the driver's speed settles). Raises ValueError where the elements would have to
+    stretch more than half a pitch (the rig's links cannot carry that force).
 
     Returns
     -------
     dict
-        ``kappa`` (last window's ``F_axial_p / F_s``), ``settled``, ``kappa_windows``,
-        ``ratio_run`` (running ``r_s / r_p``), ``ratio_windows``, ``ratio_drift_per_s``
-        (between the last two windows), ``slip``, ``tau_in_Nm``, ``tau_out_Nm``,
-        ``F_axial_s_N``, ``t_s`` and the inputs.
+        ``cfg`` (the :class:`cvt_fmu.chain.ChainCVTParameters`), ``r_p``, ``r_s`` [m],
+        ``n_links``, ``pitch_m`` (laid pitch), ``wrap_p``, ``wrap_s`` [rad],
+        ``tension_N``, ``mu_sat``.
     """
     from . import chain
 
@@ -324,49 +350,152 @@ def chain_holding_force(
     path = chain._path_length_m(geo)
     n = int(path // base.link_length_m)
     _, _, wrap_p, wrap_s = chain._wrap_geometry(geo)
-    tanb = math.tan(geo.beta0_rad)
-    tension = 2.0 * F_s_N * tanb / wrap_s
+    tension = 2.0 * F_s_N * math.tan(geo.beta0_rad) / wrap_s
     stretch = base.clearance.stretch_m(tension)
     if stretch > 0.5 * path / n:
         raise ValueError(f"the chain's pretension {tension:.0f} N would stretch each link "
                          f"element {stretch * 1e3:.1f} mm, more than half its pitch")
     cfg = replace(geo, n_links=n, link_length_m=path / n - stretch, driver_inertia_kgm2=0.02)
-    links_in_wrap = wrap_s * r_s / (path / n)
-    closure = F_s_N / links_in_wrap / cfg.bolt_stiffness_N_m
-    mu_sat = float(cfg.friction.mu(1.0))
-    tau = torque_ratio * torque_capacity_Nm(F_s_N, r_p, mu_sat, cfg.beta0_rad)
-    stepper = chain.ChainStepper(cfg, groove="primary_held", primary_opening_m=-closure,
-                                 initial_driver_speed_rad_s=w_out_rad_s * r_s / r_p)
-    stepper.pulleys[1, chain.ck.S_OPEN] = -closure  # the secondary starts near its balance
-    windows: list = []
-    settled = False
-    t = 0.0
-    while t < max_s - 1e-9:
-        out = stepper.advance(window_s, tau, w_out_rad_s=w_out_rad_s, F_s_N=F_s_N)
-        t += window_s
-        windows.append(out)
-        if len(windows) >= 3:
-            k1 = windows[-1].F_axial_p_N / F_s_N
-            k0 = windows[-2].F_axial_p_N / F_s_N
-            if abs(k1 - k0) <= tolerance * abs(k1):
-                settled = True
-                break
-    last = windows[-1]
-    if not (last.r_p_m > 0.0 and last.r_s_m > 0.0):
-        raise ValueError("the chain left a groove (no link in contact)")
-    ratio_run = last.r_s_m / last.r_p_m
-    w_in = last.w_in_mean_rad_s
-    slip = 1.0 - (w_out_rad_s * last.r_s_m) / (w_in * last.r_p_m) if w_in > 0 else math.nan
+    return {"cfg": cfg, "r_p": r_p, "r_s": r_s, "n_links": n, "pitch_m": path / n,
+            "wrap_p": wrap_p, "wrap_s": wrap_s, "tension_N": tension,
+            "mu_sat": float(cfg.friction.mu(1.0))}
+
+
+def _chain_shift_rate(cfg, ratio_start: float, tau_in_Nm: float, F_s_N: float, k: float, *,
+                      w_out_rad_s: float, settle_s: float, window_s: float,
+                      n_sub: int) -> dict:
+    """One run at ``F_p = k F_s``: settle, then the ratio's rate over the window.
+
+    The rate is the least-squares slope of the running ratio ``r_s / r_p`` over ``n_sub``
+    equal sub-windows of ``window_s`` (each a mean over its interval); the other outputs
+    are means over the whole window. Where the chain leaves a groove within the window
+    (no link in contact on it) the rate is infinite: ``+inf`` if it left the primary
+    (the ratio ran up), ``-inf`` if the secondary.
+    """
+    from . import chain
+
+    stepper = chain.ChainStepper(cfg, groove="clamped",
+                                 initial_driver_speed_rad_s=w_out_rad_s * ratio_start)
+    F_p_N = k * F_s_N
+    stepper.advance(settle_s, tau_in_Nm, w_out_rad_s=w_out_rad_s, F_p_N=F_p_N, F_s_N=F_s_N)
+    dt = window_s / n_sub
+    outs = [stepper.advance(dt, tau_in_Nm, w_out_rad_s=w_out_rad_s, F_p_N=F_p_N, F_s_N=F_s_N)
+            for _ in range(n_sub)]
+    lost_p = any(o.r_p_m <= 0.0 for o in outs)
+    lost_s = any(o.r_s_m <= 0.0 for o in outs)
+    if lost_p or lost_s:
+        # the chain left a groove: the ratio ran away (up if the primary lost it)
+        ratios = np.full(n_sub, math.nan)
+        rate = math.inf if lost_p and not lost_s else -math.inf if lost_s else math.nan
+    else:
+        ratios = np.array([o.r_s_m / o.r_p_m for o in outs])
+        t = (np.arange(n_sub) + 0.5) * dt
+        rate = float(np.polyfit(t, ratios, 1)[0])
+
+    def mean(name):
+        return float(np.mean([getattr(o, name) for o in outs]))
+
+    r_p, r_s, w_in = mean("r_p_m"), mean("r_s_m"), mean("w_in_mean_rad_s")
     return {
-        "ratio_geom": ratio_geom, "torque_ratio": torque_ratio, "F_s_N": F_s_N,
-        "kappa": last.F_axial_p_N / F_s_N, "settled": settled,
-        "kappa_windows": [round(o.F_axial_p_N / F_s_N, 4) for o in windows[-3:]],
-        "ratio_windows": [round(o.r_s_m / o.r_p_m, 4) for o in windows[-3:]],
-        "ratio_drift_per_s": (ratio_run - windows[-2].r_s_m / windows[-2].r_p_m) / window_s,
-        "ratio_run": ratio_run, "slip": slip, "tau_in_Nm": tau,
-        "tau_out_Nm": last.tau_out_Nm, "F_axial_s_N": last.F_axial_s_N, "t_s": t,
-        "n_links": n, "links_in_primary_wrap": wrap_p * r_p / (path / n),
+        "k": k, "rate_per_s": rate, "ratio_run": float(np.mean(ratios)),
+        "r_p_run_m": r_p, "r_s_run_m": r_s, "w_in_rad_s": w_in,
+        "w_out_rad_s": mean("w_out_mean_rad_s"),
+        "slip": 1.0 - (w_out_rad_s * r_s) / (w_in * r_p) if w_in > 0.0 and r_p > 0.0 else math.nan,
+        "tau_out_Nm": mean("tau_out_Nm"), "tau_chain_in_Nm": mean("tau_chain_in_Nm"),
+        "F_axial_p_N": mean("F_axial_p_N"), "F_axial_s_N": mean("F_axial_s_N"),
     }
+
+
+def chain_zero_shift_thrust(
+    params: VariatorParameters,
+    ratio_geom: float,
+    tau_in_Nm: float,
+    F_s_N: float,
+    *,
+    w_out_rad_s: float = 20.0,
+    settle_s: float = 0.2,
+    window_s: float = 0.2,
+    n_sub: int = 4,
+    rate_tolerance_per_s: float = 0.003,
+    k_bracket: tuple[float, float] = (0.2, 3.0),
+    k_max: float = 5.0,
+    max_iterations: int = 12,
+    base=None,
+) -> dict:
+    """The primary force that holds ``ratio_geom`` at ``tau_in_Nm``: zero shift rate.
+
+    What Ide et al. do on a rig: both sheaves force-controlled (``groove="clamped"``),
+    the secondary with ``F_s``, the primary with ``F_p = k F_s``, the driven speed imposed,
+    the input torque applied. Each evaluation lays the rig's chain afresh
+    (:func:`_rig_chain_layout`), runs ``settle_s`` and measures the running ratio's rate
+    over the next ``window_s`` (:func:`_chain_shift_rate`); it rises (the secondary wins,
+    ratio up) at small ``k`` and falls at large ``k``. The thrust ratio ``kappa`` is the
+    ``k`` of zero rate, found by Illinois regula falsi on ``k_bracket`` (widened to
+    ``k_max`` if the ratio still rises at its upper end; bisection while
+    the rates at the ends differ more than tenfold, e.g. where an end lost the chain and
+    the ratio runs away) until
+    ``|rate| < rate_tolerance_per_s``. Every run starts from the same lay-out, so the
+    search is deterministic.
+
+    Returns
+    -------
+    dict
+        ``kappa`` (None without a bracket), ``converged``, ``reason`` (why not, else
+        ""), ``rate_per_s`` (of the last evaluation), ``ratio_run``, ``r_p_run_m``,
+        ``r_s_run_m``, ``slip``, ``tau_out_Nm``, ``tau_chain_in_Nm``, ``w_in_rad_s``,
+        ``w_out_rad_s``, ``F_axial_p_N``, ``F_axial_s_N`` (of the run at ``kappa``),
+        ``evaluations``, ``bracket_rates``, ``trace`` (every ``(k, rate)``) and the inputs.
+    """
+    lay = _rig_chain_layout(params, ratio_geom, F_s_N, base=base)
+    kw = dict(w_out_rad_s=w_out_rad_s, settle_s=settle_s, window_s=window_s, n_sub=n_sub)
+
+    def run(k):
+        return _chain_shift_rate(lay["cfg"], ratio_geom, tau_in_Nm, F_s_N, k, **kw)
+
+    lo, hi = k_bracket
+    r_lo, r_hi = run(lo), run(hi)
+    f_lo, f_hi = r_lo["rate_per_s"], r_hi["rate_per_s"]
+    trace = [(lo, f_lo), (hi, f_hi)]
+    if f_hi > 0.0 and k_max > hi:  # the ratio still rises: widen the bracket once
+        lo, r_lo, f_lo = hi, r_hi, f_hi
+        hi = k_max
+        r_hi = run(hi)
+        f_hi = r_hi["rate_per_s"]
+        trace.append((hi, f_hi))
+    result = {"ratio_geom": ratio_geom, "tau_in_Nm": tau_in_Nm, "F_s_N": F_s_N,
+              "bracket_rates": (f_lo, f_hi), "evaluations": len(trace), "trace": trace}
+    if not f_lo > 0.0 > f_hi:  # (nan fails too)
+        best = min((r_lo, r_hi), key=lambda r: abs(r["rate_per_s"]))
+        return {**result, **best, "kappa": None, "converged": False,
+                "reason": f"no bracket: rate {f_lo:+.3f} /s at k = {lo:g}, "
+                          f"{f_hi:+.3f} /s at k = {hi:g}"}
+    side = 0
+    r = r_lo if abs(f_lo) < abs(f_hi) else r_hi
+    for _ in range(max_iterations):
+        if 0.1 < abs(f_lo / f_hi) < 10.0:  # (False if an end is infinite)
+            k = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        else:  # an end lost (or nearly lost) the chain: bisect
+            k = 0.5 * (lo + hi)
+        r = run(k)
+        result["evaluations"] += 1
+        result["trace"].append((k, r["rate_per_s"]))
+        f = r["rate_per_s"]
+        if abs(f) < rate_tolerance_per_s:
+            break
+        if f > 0.0:
+            lo, f_lo = k, f
+            if side == 1:
+                f_hi *= 0.5
+            side = 1
+        else:
+            hi, f_hi = k, f
+            if side == -1:
+                f_lo *= 0.5
+            side = -1
+    converged = abs(r["rate_per_s"]) < rate_tolerance_per_s
+    return {**result, **r, "kappa": r["k"], "converged": converged,
+            "reason": "" if converged else
+            f"not converged in {result['evaluations']} runs (rate {r['rate_per_s']:+.3f} /s)"}
 
 
 @dataclass

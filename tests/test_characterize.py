@@ -163,47 +163,6 @@ def test_a_held_primary_sheave_reacts_with_the_force_that_held_it():
     assert h.F_axial_s_N == pytest.approx(force, rel=0.01)  # the clamped one balances F_s
 
 
-def test_the_chain_holding_force_rises_with_torque_and_slipping_points_are_declined():
-    from cvt_fmu.variator import COMPACT_CAR_CHAIN
-
-    src = ch.DetailedChainSource(COMPACT_CAR_CHAIN)
-    values = [src.thrust_ratio(1.0, lam, 6e3) for lam in (0.0, 0.2, 0.4)]
-    kappa = [m["kappa"] for m in src.measured]
-    assert all(m["settled"] for m in src.measured)
-    # Ide / Bonsen: more torque needs more primary force to hold the ratio
-    assert kappa[0] < kappa[1] < kappa[2]
-    # but the held geometry does not hold: the elastic chain lets the clamped secondary
-    # climb (running ratio 1.07-1.14 after 0.2-0.3 s, still moving), so no point passes
-    assert values == [None, None, None]
-    assert all(m["ratio_run"] > 1.05 and m["ratio_drift_per_s"] > 0.05 for m in src.measured)
-    assert all("ratio drifting" in d[3] for d in src.declined)
-    # the rig's links cannot carry the compact unit's 40 kN: declined with the reason
-    assert src.thrust_ratio(1.0, 0.2, 40e3) is None
-    assert "pretension" in src.declined[-1][3]
-
-
-def test_a_map_of_the_chains_held_groove_reaction_matches_the_chain_off_grid_within_5_percent():
-    from cvt_fmu.variator import COMPACT_CAR_CHAIN
-
-    # the raw reaction (slip, ratio and polygon checks off): what the chain gives, not a
-    # micro-slip holding force; at forces its 30 mm links carry on the compact geometry
-    raw = dict(max_slip=1.0, ratio_tolerance=1.0, min_links_in_wrap=0.0,
-               max_ratio_drift_per_s=math.inf)
-    ratios = tuple(np.exp(np.linspace(math.log(0.7), math.log(1.4), 3)))
-    grid = ch.Grid(ratio_geom=ratios, torque_ratio=(0.0, 0.2, 0.4),
-                   clamping_force_N=(4e3, 6e3))
-    source = ch.DetailedChainSource(COMPACT_CAR_CHAIN, **raw)
-    result = ch.characterize(COMPACT_CAR_CHAIN, source, grid)
-    assert result.thrust_from_source.all()
-    # the chain's reaction rises with torque at every ratio and force (Ide, Bonsen)
-    assert np.all(np.diff(result.map.thrust_ratio, axis=1) > 0)
-    for ratio, lam, force in [(0.85, 0.1, 5e3), (1.15, 0.3, 5e3)]:
-        detailed = ch.chain_holding_force(COMPACT_CAR_CHAIN, ratio, lam, force)
-        assert detailed["settled"]
-        # measured: 0.843 / 0.828 and 0.842 / 0.814
-        assert result.map.kappa(ratio, lam, force) == pytest.approx(detailed["kappa"], rel=0.05)
-
-
 def test_the_belt_map_off_grid_matches_the_steady_wrap_within_5_percent():
     grid = ch.default_grid(BELT, n_ratio=5, n_lambda=11, n_force=2)
     source = ch.DetailedBeltSource(BELT)
