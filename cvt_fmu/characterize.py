@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Literal, Protocol
 
 import numpy as np
+from scipy.optimize import brentq
 
 from .errors import ParameterError, check_range
 from .variator import (
@@ -223,7 +224,7 @@ class DetailedChainSource:
     settle_s: float = 0.3
     hold_torque_Nm: float = 10.0
     w_out_rad_s: float = 20.0
-    thrust_settle_s: float = 0.2
+    thrust_settle_s: float = 0.3
     thrust_window_s: float = 0.2
     rate_tolerance_per_s: float = 0.003
     k_bracket: tuple[float, float] = (0.2, 3.0)
@@ -368,25 +369,35 @@ def _chain_shift_rate(cfg, ratio_start: float, tau_in_Nm: float, F_s_N: float, k
 
     The rate is the least-squares slope of the running ratio ``r_s / r_p`` over ``n_sub``
     equal sub-windows of ``window_s`` (each a mean over its interval); the other outputs
-    are means over the whole window. Where the chain leaves a groove within the window
-    (no link in contact on it) the rate is infinite: ``+inf`` if it left the primary
-    (the ratio ran up), ``-inf`` if the secondary.
+    are means over the whole window. Where the chain leaves a groove (no link in contact
+    on it in a sub-window, settling included) the run stops there and the rate is
+    infinite: ``+inf`` if it left the primary (the ratio ran up), ``-inf`` if the
+    secondary.
     """
     from . import chain
 
     stepper = chain.ChainStepper(cfg, groove="clamped",
                                  initial_driver_speed_rad_s=w_out_rad_s * ratio_start)
     F_p_N = k * F_s_N
-    stepper.advance(settle_s, tau_in_Nm, w_out_rad_s=w_out_rad_s, F_p_N=F_p_N, F_s_N=F_s_N)
     dt = window_s / n_sub
-    outs = [stepper.advance(dt, tau_in_Nm, w_out_rad_s=w_out_rad_s, F_p_N=F_p_N, F_s_N=F_s_N)
-            for _ in range(n_sub)]
-    lost_p = any(o.r_p_m <= 0.0 for o in outs)
-    lost_s = any(o.r_s_m <= 0.0 for o in outs)
-    if lost_p or lost_s:
-        # the chain left a groove: the ratio ran away (up if the primary lost it)
-        ratios = np.full(n_sub, math.nan)
-        rate = math.inf if lost_p and not lost_s else -math.inf if lost_s else math.nan
+    n_settle = max(1, round(settle_s / dt))
+    # settle and window in steps of dt, watching for a groove without a link in contact
+    # (the chain fell through it; what follows is no running state)
+    lost = 0.0
+    outs = []
+    for j in range(n_settle + n_sub):
+        o = stepper.advance(settle_s / n_settle if j < n_settle else dt, tau_in_Nm,
+                            w_out_rad_s=w_out_rad_s, F_p_N=F_p_N, F_s_N=F_s_N)
+        if j >= n_settle:
+            outs.append(o)
+        if o.r_p_m <= 0.0 or o.r_s_m <= 0.0:
+            lost = math.inf if o.r_p_m <= 0.0 else -math.inf
+            break
+    if lost:
+        # the chain left a groove: the ratio ran away (up if it left the primary)
+        outs = [o]
+        ratios = np.full(1, math.nan)
+        rate = lost
     else:
         ratios = np.array([o.r_s_m / o.r_p_m for o in outs])
         t = (np.arange(n_sub) + 0.5) * dt
@@ -413,13 +424,14 @@ def chain_zero_shift_thrust(
     F_s_N: float,
     *,
     w_out_rad_s: float = 20.0,
-    settle_s: float = 0.2,
+    settle_s: float = 0.3,
     window_s: float = 0.2,
     n_sub: int = 4,
     rate_tolerance_per_s: float = 0.003,
     k_bracket: tuple[float, float] = (0.2, 3.0),
     k_max: float = 5.0,
-    max_iterations: int = 12,
+    k_resolution: float = 1e-4,
+    max_iterations: int = 20,
     base=None,
 ) -> dict:
     """The primary force that holds ``ratio_geom`` at ``tau_in_Nm``: zero shift rate.
@@ -430,17 +442,18 @@ def chain_zero_shift_thrust(
     (:func:`_rig_chain_layout`), runs ``settle_s`` and measures the running ratio's rate
     over the next ``window_s`` (:func:`_chain_shift_rate`); it rises (the secondary wins,
     ratio up) at small ``k`` and falls at large ``k``. The thrust ratio ``kappa`` is the
-    ``k`` of zero rate, found by Illinois regula falsi on ``k_bracket`` (widened to
-    ``k_max`` if the ratio still rises at its upper end; bisection while
-    the rates at the ends differ more than tenfold, e.g. where an end lost the chain and
-    the ratio runs away) until
-    ``|rate| < rate_tolerance_per_s``. Every run starts from the same lay-out, so the
-    search is deterministic.
+    ``k`` of zero rate, found by Brent's method (``scipy.optimize.brentq``) on
+    ``k_bracket`` (widened once to ``k_max`` if the ratio still rises at its upper end)
+    until ``|rate| < rate_tolerance_per_s``. Where the bracket shrinks below
+    ``k_resolution`` (or ``max_iterations`` runs pass) without that, the rate jumps across
+    the bracket (e.g. from a chain lost on the primary to a ratio running down): no
+    ``k`` holds the ratio, the point is not converged (``kappa`` None, ``reason``).
+    Every run starts from the same lay-out, so the search is deterministic.
 
     Returns
     -------
     dict
-        ``kappa`` (None without a bracket), ``converged``, ``reason`` (why not, else
+        ``kappa`` (None unless converged), ``converged``, ``reason`` (why not, else
         ""), ``rate_per_s`` (of the last evaluation), ``ratio_run``, ``r_p_run_m``,
         ``r_s_run_m``, ``slip``, ``tau_out_Nm``, ``tau_chain_in_Nm``, ``w_in_rad_s``,
         ``w_out_rad_s``, ``F_axial_p_N``, ``F_axial_s_N`` (of the run at ``kappa``),
@@ -469,33 +482,43 @@ def chain_zero_shift_thrust(
         return {**result, **best, "kappa": None, "converged": False,
                 "reason": f"no bracket: rate {f_lo:+.3f} /s at k = {lo:g}, "
                           f"{f_hi:+.3f} /s at k = {hi:g}"}
-    side = 0
-    r = r_lo if abs(f_lo) < abs(f_hi) else r_hi
-    for _ in range(max_iterations):
-        if 0.1 < abs(f_lo / f_hi) < 10.0:  # (False if an end is infinite)
-            k = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-        else:  # an end lost (or nearly lost) the chain: bisect
-            k = 0.5 * (lo + hi)
+    runs = [r_lo, r_hi]
+
+    class _Held(Exception):
+        pass
+
+    known = {lo: f_lo, hi: f_hi}  # brentq asks for the ends first
+
+    def rate(k):
+        if k in known:
+            return float(np.clip(known[k], -1e3, 1e3))
         r = run(k)
-        result["evaluations"] += 1
-        result["trace"].append((k, r["rate_per_s"]))
-        f = r["rate_per_s"]
-        if abs(f) < rate_tolerance_per_s:
-            break
-        if f > 0.0:
-            lo, f_lo = k, f
-            if side == 1:
-                f_hi *= 0.5
-            side = 1
-        else:
-            hi, f_hi = k, f
-            if side == -1:
-                f_lo *= 0.5
-            side = -1
+        runs.append(r)
+        trace.append((k, r["rate_per_s"]))
+        if abs(r["rate_per_s"]) < rate_tolerance_per_s:
+            raise _Held
+        # a lost chain (infinite rate) as a large finite one, for the root finder
+        return float(np.clip(r["rate_per_s"], -1e3, 1e3))
+
+    try:
+        brentq(rate, lo, hi, xtol=k_resolution, maxiter=max_iterations)
+    except _Held:
+        pass
+    except RuntimeError:  # brentq's "failed to converge after maxiter"
+        pass
+    r = runs[-1] if abs(runs[-1]["rate_per_s"]) < rate_tolerance_per_s else min(
+        runs, key=lambda r: abs(r["rate_per_s"]))
+    result["evaluations"] = len(trace)
     converged = abs(r["rate_per_s"]) < rate_tolerance_per_s
-    return {**result, **r, "kappa": r["k"], "converged": converged,
-            "reason": "" if converged else
-            f"not converged in {result['evaluations']} runs (rate {r['rate_per_s']:+.3f} /s)"}
+    reason = ""
+    if not converged:
+        up = max((t for t in trace if t[1] > 0.0), key=lambda t: t[0])
+        down = min((t for t in trace if t[1] < 0.0), key=lambda t: t[0])
+        reason = (f"no zero shift rate in {len(trace)} runs: the rate jumps from "
+                  f"{up[1]:+.3f} /s at k = {up[0]:.4f} to {down[1]:+.3f} /s at "
+                  f"k = {down[0]:.4f}")
+    return {**result, **r, "kappa": r["k"] if converged else None, "converged": converged,
+            "reason": reason}
 
 
 @dataclass
