@@ -19,10 +19,9 @@ the map's mask records which entries came from where. Sources:
 :class:`DetailedChainSource`
     the multibody chain (``cvt_fmu.chain``, section 3.4): the torque it carries at the
     clamping (:func:`chain_carried_torque_Nm`) over the formula gives the capacity
-    factor; thrust ratios come from the axial reaction on a
-    held primary sheave with the secondary clamped (:func:`chain_holding_force`), where
-    the chain settles in micro-slip (with the dissertation's chain it rarely does:
-    docs/system-model.md).
+    factor; thrust ratios come from Ide's rig method, both sheaves force-controlled and
+    the primary force searched for zero shift rate (:func:`chain_zero_shift_thrust`),
+    with the torque the chain loses on the way (:meth:`DetailedChainSource.torque_loss`).
 
 The physics here is free of progress bars: :func:`characterize` takes a ``progress``
 callback, which the CLI connects to tqdm.
@@ -38,6 +37,7 @@ from pathlib import Path
 from typing import Literal, Protocol
 
 import numpy as np
+from scipy.optimize import brentq
 
 from .errors import ParameterError, check_range
 from .variator import (
@@ -61,7 +61,9 @@ __all__ = [
     "CharacterizationResult",
     "characterize",
     "default_grid",
-    "chain_holding_force",
+    "chain_zero_shift_thrust",
+    "chain_carried_torque_Nm",
+    "chain_rig_layout",
     "SOURCES",
     "shipped_map_path",
     "ShippedMap",
@@ -207,19 +209,25 @@ class DetailedBeltSource:
 
 @dataclass
 class DetailedChainSource:
-    """Thrust ratios and capacity factors from the multibody chain (``chain.ChainCVT``).
+    """Thrust ratios, torque losses and capacity factors from the multibody chain.
 
-    **Thrust ratio** (:meth:`thrust_ratio`, :func:`chain_holding_force`): the rig's links
-    and bolts (Appendix C) laid on the preset's running radii at the grid's ratio and its
-    centre distance, the secondary clamped with ``F_s``, the primary's movable sheave held
-    (``groove="primary_held"``), the driven speed imposed, ``tau_in = lambda T_max(F_s)``
-    with the chain's own ``mu_sat`` and sheave angle. Once settled, the axial reaction on
-    the held sheave is the force that holds this ratio at this torque: ``kappa = F_p / F_s``.
-    A point is accepted only if it settled (two successive windows agree within
-    ``tolerance``) with the running ratio within ``ratio_tolerance`` of the grid's and
-    moving less than ``max_ratio_drift_per_s``, the slip below ``max_slip``, and at
-    least ``min_links_in_wrap`` links on the primary arc (with fewer, the rig's 30 mm
-    links make a polygon, not a wrap); every run is kept in ``measured``.
+    **Thrust ratio** (:meth:`thrust_ratio`, :func:`chain_zero_shift_thrust`): Ide's rig
+    method. The rig's links and bolts (Appendix C) laid on the preset's running radii at
+    the grid's ratio and its centre distance, both sheaves force-controlled, the driven
+    speed imposed (``w_out_rad_s``), ``tau_in = lambda T_max`` with
+    ``T_max = c(i, F_s) 2 mu_sat F_s r_p / cos(beta)`` (the reduced model's capacity at
+    that point: ``c`` the factor :meth:`capacity_factor` returned for this ``(i, F_s)``,
+    cached in ``capacity_factors``; 1, the fallback's, where it declined or was not
+    asked). ``kappa`` is the ``F_p / F_s`` at which the running ratio does not move
+    (``|rate| < rate_tolerance_per_s`` after ``thrust_settle_s``, measured over
+    ``thrust_window_s``). A point is declined (None, reason in ``declined``) without a
+    bracket in ``k_bracket``, without convergence, or where the chain does not carry the
+    input torque (``-tau_chain_in < carried_fraction tau_in``: the driver runs away).
+    Every search is kept in ``measured``, keyed by ``(ratio, lambda, F_s)``.
+
+    **Torque loss** (:meth:`torque_loss`): for a point :meth:`thrust_ratio` accepted,
+    the torque the chain loses on the primary over ``T_max``,
+    ``(tau_in - tau_out r_p_run / r_s_run) / T_max`` with the converged run's radii.
 
     **Capacity factor** (:meth:`capacity_factor`): the largest input torque the rig
     carries at ``F_s`` (:func:`chain_carried_torque_Nm`, both sheaves clamped, the driven
@@ -232,52 +240,77 @@ class DetailedChainSource:
 
     params: VariatorParameters
     w_out_rad_s: float = 20.0
-    window_s: float = 0.05
-    max_s: float = 0.4
-    tolerance: float = 0.02
-    ratio_tolerance: float = 0.05
-    max_slip: float = 0.05
-    min_links_in_wrap: float = 5.0
-    max_ratio_drift_per_s: float = 0.05
+    thrust_settle_s: float = 0.3
+    thrust_window_s: float = 0.2
+    rate_tolerance_per_s: float = 0.003
+    k_bracket: tuple[float, float] = (0.2, 3.0)
+    k_max: float = 5.0
+    carried_fraction: float = 0.9
     name: str = "chain.ChainCVT"
     declined: list[tuple[float, float, float, str]] = field(default_factory=list)
-    measured: list[dict] = field(default_factory=list)
+    measured: dict[tuple[float, float, float], dict] = field(default_factory=dict)
     capacity_measured: list[dict] = field(default_factory=list)
     capacity_iterations: int = 7
+    # what capacity_factor returned per (ratio, F_s): the thrust points at that (ratio,
+    # F_s) apply lambda times the capacity the reduced model will see
+    capacity_factors: dict[tuple[float, float], float | None] = field(default_factory=dict)
+
+    def torque_capacity_Nm(self, ratio_geom: float, F_s_N: float) -> float:
+        """``T_max``: the reduced model's capacity at ``(ratio, F_s)`` with this factor."""
+        from . import chain
+
+        key = (ratio_geom, F_s_N)
+        if key not in self.capacity_factors:  # not asked yet (characterize asks first)
+            self.capacity_factors[key] = self.capacity_factor(ratio_geom, F_s_N)
+        factor = self.capacity_factors[key]
+        base = chain.APPENDIX_C_CONFIGURATION
+        r_p, _ = radii_from_ratio(ratio_geom, self.params)
+        return (1.0 if factor is None else factor) * torque_capacity_Nm(
+            F_s_N, r_p, float(base.friction.mu(1.0)), base.beta0_rad)
 
     def thrust_ratio(self, ratio_geom, torque_ratio, F_s_N):
+        key = (ratio_geom, torque_ratio, F_s_N)
+        t_max = self.torque_capacity_Nm(ratio_geom, F_s_N)
+        tau = torque_ratio * t_max
         try:
-            m = chain_holding_force(self.params, ratio_geom, torque_ratio, F_s_N,
-                                    w_out_rad_s=self.w_out_rad_s, window_s=self.window_s,
-                                    max_s=self.max_s, tolerance=self.tolerance)
+            m = chain_zero_shift_thrust(
+                self.params, ratio_geom, tau, F_s_N, w_out_rad_s=self.w_out_rad_s,
+                settle_s=self.thrust_settle_s, window_s=self.thrust_window_s,
+                rate_tolerance_per_s=self.rate_tolerance_per_s, k_bracket=self.k_bracket,
+                k_max=self.k_max)
         except Exception as exc:  # the multibody set-up refuses some geometries
-            self.declined.append((ratio_geom, torque_ratio, F_s_N,
-                                  f"{type(exc).__name__}: {exc}"))
-            return None
-        self.measured.append(m)
-        why = []
-        if not m["settled"]:
-            why.append(f"not settled in {m['t_s']:.2f} s (windows {m['kappa_windows']})")
-        if abs(m["ratio_drift_per_s"]) > self.max_ratio_drift_per_s:
-            why.append(f"ratio drifting {m['ratio_drift_per_s']:+.3f} /s")
-        if abs(m["ratio_run"] / ratio_geom - 1.0) > self.ratio_tolerance:
-            why.append(f"running ratio {m['ratio_run']:.3f}")
-        if abs(m["slip"]) > self.max_slip:
-            why.append(f"slip {m['slip']:.3f}")
-        if m["links_in_primary_wrap"] < self.min_links_in_wrap:
-            why.append(f"{m['links_in_primary_wrap']:.1f} links in the primary wrap")
-        if not 0.2 < m["kappa"] < 5.0:
-            why.append(f"kappa {m['kappa']:.3f}")
-        if why:
-            self.declined.append((ratio_geom, torque_ratio, F_s_N, "; ".join(why)))
+            m = {"kappa": None, "converged": False, "reason": f"{type(exc).__name__}: {exc}"}
+        m = {**m, "torque_ratio": torque_ratio, "T_max_Nm": t_max}
+        reason = m["reason"]
+        if not reason and tau > 0.0 and -m["tau_chain_in_Nm"] < self.carried_fraction * tau:
+            reason = (f"the chain does not carry: {-m['tau_chain_in_Nm']:.1f} of "
+                      f"{tau:.1f} N.m (driver at {m['w_in_rad_s']:.1f} rad/s)")
+        m["accepted"] = not reason
+        m["reason"] = reason
+        self.measured[key] = m
+        if reason:
+            self.declined.append((ratio_geom, torque_ratio, F_s_N, reason))
             return None
         return float(m["kappa"])
+
+    def torque_loss(self, ratio_geom, torque_ratio, F_s_N):
+        """Torque lost on the primary over ``T_max`` at a point :meth:`thrust_ratio` took.
+
+        ``(tau_in - tau_out r_p_run / r_s_run) / T_max`` from the converged run (its
+        running radii); None where the point was declined or not measured.
+        """
+        m = self.measured.get((ratio_geom, torque_ratio, F_s_N))
+        if m is None or not m["accepted"]:
+            return None
+        lost = m["tau_in_Nm"] - m["tau_out_Nm"] * m["r_p_run_m"] / m["r_s_run_m"]
+        return float(lost / m["T_max_Nm"])
 
     def capacity_factor(self, ratio_geom, F_s_N):
         from . import chain
 
         trials: list = []
         t0 = time.perf_counter()
+        self.capacity_factors[(ratio_geom, F_s_N)] = None  # until answered
         try:
             carried = chain_carried_torque_Nm(self.params, ratio_geom, F_s_N, record=trials,
                                               iterations=self.capacity_iterations)
@@ -297,10 +330,8 @@ class DetailedChainSource:
         if not (math.isfinite(factor) and factor > 0.0):
             self.declined.append((ratio_geom, math.nan, F_s_N, f"factor {factor!r}"))
             return None
+        self.capacity_factors[(ratio_geom, F_s_N)] = float(factor)
         return float(factor)
-
-    def torque_loss(self, ratio_geom, torque_ratio, F_s_N):
-        return None  # not measured by the held-groove runs
 
 
 def chain_rig_layout(
@@ -352,81 +383,165 @@ def chain_rig_layout(
     }
 
 
-def chain_holding_force(
+def _chain_shift_rate(cfg, ratio_start: float, tau_in_Nm: float, F_s_N: float, k: float, *,
+                      w_out_rad_s: float, settle_s: float, window_s: float,
+                      n_sub: int) -> dict:
+    """One run at ``F_p = k F_s``: settle, then the ratio's rate over the window.
+
+    The rate is the least-squares slope of the running ratio ``r_s / r_p`` over ``n_sub``
+    equal sub-windows of ``window_s`` (each a mean over its interval); the other outputs
+    are means over the whole window. Where the chain leaves a groove (no link in contact
+    on it in a sub-window, settling included) the run stops there and the rate is
+    infinite: ``+inf`` if it left the primary (the ratio ran up), ``-inf`` if the
+    secondary.
+    """
+    from . import chain
+
+    stepper = chain.ChainStepper(cfg, groove="clamped",
+                                 initial_driver_speed_rad_s=w_out_rad_s * ratio_start)
+    F_p_N = k * F_s_N
+    dt = window_s / n_sub
+    n_settle = max(1, round(settle_s / dt))
+    # settle and window in steps of dt, watching for a groove without a link in contact
+    # (the chain fell through it; what follows is no running state)
+    lost = 0.0
+    outs = []
+    for j in range(n_settle + n_sub):
+        o = stepper.advance(settle_s / n_settle if j < n_settle else dt, tau_in_Nm,
+                            w_out_rad_s=w_out_rad_s, F_p_N=F_p_N, F_s_N=F_s_N)
+        if j >= n_settle:
+            outs.append(o)
+        if o.r_p_m <= 0.0 or o.r_s_m <= 0.0:
+            lost = math.inf if o.r_p_m <= 0.0 else -math.inf
+            break
+    if lost:
+        # the chain left a groove: the ratio ran away (up if it left the primary)
+        outs = [o]
+        ratios = np.full(1, math.nan)
+        rate = lost
+    else:
+        ratios = np.array([o.r_s_m / o.r_p_m for o in outs])
+        t = (np.arange(n_sub) + 0.5) * dt
+        rate = float(np.polyfit(t, ratios, 1)[0])
+
+    def mean(name):
+        return float(np.mean([getattr(o, name) for o in outs]))
+
+    r_p, r_s, w_in = mean("r_p_m"), mean("r_s_m"), mean("w_in_mean_rad_s")
+    return {
+        "k": k, "rate_per_s": rate, "ratio_run": float(np.mean(ratios)),
+        "r_p_run_m": r_p, "r_s_run_m": r_s, "w_in_rad_s": w_in,
+        "w_out_rad_s": mean("w_out_mean_rad_s"),
+        "slip": 1.0 - (w_out_rad_s * r_s) / (w_in * r_p) if w_in > 0.0 and r_p > 0.0 else math.nan,
+        "tau_out_Nm": mean("tau_out_Nm"), "tau_chain_in_Nm": mean("tau_chain_in_Nm"),
+        "F_axial_p_N": mean("F_axial_p_N"), "F_axial_s_N": mean("F_axial_s_N"),
+    }
+
+
+def chain_zero_shift_thrust(
     params: VariatorParameters,
     ratio_geom: float,
-    torque_ratio: float,
+    tau_in_Nm: float,
     F_s_N: float,
     *,
     w_out_rad_s: float = 20.0,
-    window_s: float = 0.05,
-    max_s: float = 0.4,
-    tolerance: float = 0.02,
+    settle_s: float = 0.3,
+    window_s: float = 0.2,
+    n_sub: int = 4,
+    rate_tolerance_per_s: float = 0.003,
+    k_bracket: tuple[float, float] = (0.2, 3.0),
+    k_max: float = 5.0,
+    k_resolution: float = 1e-4,
+    max_iterations: int = 20,
     base=None,
 ) -> dict:
-    """The primary force that holds ``ratio_geom`` at ``lambda`` in the multibody chain.
+    """The primary force that holds ``ratio_geom`` at ``tau_in_Nm``: zero shift rate.
 
-    The chain (``base``, default Appendix C's links, bolts, friction and sheave angle) is
-    laid on the running radii ``radii_from_ratio(ratio_geom, params)`` at the preset's
-    centre distance, with as many of its links as fit and its force elements stretched
-    so that the chain's tension ``T0 = 2 F_s tan(beta) / wrap_s`` (the frictionless
-    wedge balance of the secondary) is the pretension; the held primary groove is closed
-    by the bolt compression this tension gives (``F_s / K_b`` per link of the secondary
-    wrap), so that the links run near the reference radii. The secondary is clamped with
-    ``F_s``, the driven speed imposed, the driver's inertia 0.02 kg m2 (it only sets how
-    fast the speed settles), ``tau_in = lambda 2 mu_sat F_s r_p / cos(beta)``. Windows of
-    ``window_s`` run until the mean thrust ratio of two successive windows agrees within
-    ``tolerance`` (at least three windows), or ``max_s``.
+    What Ide et al. do on a rig: both sheaves force-controlled (``groove="clamped"``),
+    the secondary with ``F_s``, the primary with ``F_p = k F_s``, the driven speed imposed,
+    the input torque applied. Each evaluation lays the rig's chain afresh
+    (:func:`chain_rig_layout`, the driver's inertia 0.02 kg m2: it only sets how fast the
+    driver's speed settles), runs ``settle_s`` and measures the running ratio's rate
+    over the next ``window_s`` (:func:`_chain_shift_rate`); it rises (the secondary wins,
+    ratio up) at small ``k`` and falls at large ``k``. The thrust ratio ``kappa`` is the
+    ``k`` of zero rate, found by Brent's method (``scipy.optimize.brentq``) on
+    ``k_bracket`` (widened once to ``k_max`` if the ratio still rises at its upper end)
+    until ``|rate| < rate_tolerance_per_s``. Where the bracket shrinks below
+    ``k_resolution`` (or ``max_iterations`` runs pass) without that, the rate jumps across
+    the bracket (e.g. from a chain lost on the primary to a ratio running down): no
+    ``k`` holds the ratio, the point is not converged (``kappa`` None, ``reason``).
+    Every run starts from the same lay-out, so the search is deterministic.
 
     Returns
     -------
     dict
-        ``kappa`` (last window's ``F_axial_p / F_s``), ``settled``, ``kappa_windows``,
-        ``ratio_run`` (running ``r_s / r_p``), ``ratio_windows``, ``ratio_drift_per_s``
-        (between the last two windows), ``slip``, ``tau_in_Nm``, ``tau_out_Nm``,
-        ``F_axial_s_N``, ``t_s`` and the inputs.
+        ``kappa`` (None unless converged), ``converged``, ``reason`` (why not, else
+        ""), ``rate_per_s`` (of the last evaluation), ``ratio_run``, ``r_p_run_m``,
+        ``r_s_run_m``, ``slip``, ``tau_out_Nm``, ``tau_chain_in_Nm``, ``w_in_rad_s``,
+        ``w_out_rad_s``, ``F_axial_p_N``, ``F_axial_s_N`` (of the run at ``kappa``),
+        ``evaluations``, ``bracket_rates``, ``trace`` (every ``(k, rate)``) and the inputs.
     """
-    from . import chain
-
-    cfg, lay = chain_rig_layout(params, ratio_geom, F_s_N, base=base)
+    cfg, _ = chain_rig_layout(params, ratio_geom, F_s_N, base=base)
     cfg = replace(cfg, driver_inertia_kgm2=0.02)
-    r_p, r_s = cfg.driver_radius_m, cfg.driven_radius_m
-    path, n, wrap_p = lay["path_m"], cfg.n_links, lay["wrap_p_rad"]
-    closure = lay["closure_m"]
-    mu_sat = float(cfg.friction.mu(1.0))
-    tau = torque_ratio * torque_capacity_Nm(F_s_N, r_p, mu_sat, cfg.beta0_rad)
-    stepper = chain.ChainStepper(cfg, groove="primary_held", primary_opening_m=-closure,
-                                 initial_driver_speed_rad_s=w_out_rad_s * r_s / r_p)
-    stepper.pulleys[1, chain.ck.S_OPEN] = -closure  # the secondary starts near its balance
-    windows: list = []
-    settled = False
-    t = 0.0
-    while t < max_s - 1e-9:
-        out = stepper.advance(window_s, tau, w_out_rad_s=w_out_rad_s, F_s_N=F_s_N)
-        t += window_s
-        windows.append(out)
-        if len(windows) >= 3:
-            k1 = windows[-1].F_axial_p_N / F_s_N
-            k0 = windows[-2].F_axial_p_N / F_s_N
-            if abs(k1 - k0) <= tolerance * abs(k1):
-                settled = True
-                break
-    last = windows[-1]
-    if not (last.r_p_m > 0.0 and last.r_s_m > 0.0):
-        raise ValueError("the chain left a groove (no link in contact)")
-    ratio_run = last.r_s_m / last.r_p_m
-    w_in = last.w_in_mean_rad_s
-    slip = 1.0 - (w_out_rad_s * last.r_s_m) / (w_in * last.r_p_m) if w_in > 0 else math.nan
-    return {
-        "ratio_geom": ratio_geom, "torque_ratio": torque_ratio, "F_s_N": F_s_N,
-        "kappa": last.F_axial_p_N / F_s_N, "settled": settled,
-        "kappa_windows": [round(o.F_axial_p_N / F_s_N, 4) for o in windows[-3:]],
-        "ratio_windows": [round(o.r_s_m / o.r_p_m, 4) for o in windows[-3:]],
-        "ratio_drift_per_s": (ratio_run - windows[-2].r_s_m / windows[-2].r_p_m) / window_s,
-        "ratio_run": ratio_run, "slip": slip, "tau_in_Nm": tau,
-        "tau_out_Nm": last.tau_out_Nm, "F_axial_s_N": last.F_axial_s_N, "t_s": t,
-        "n_links": n, "links_in_primary_wrap": wrap_p * r_p / (path / n),
-    }
+    kw = dict(w_out_rad_s=w_out_rad_s, settle_s=settle_s, window_s=window_s, n_sub=n_sub)
+
+    def run(k):
+        return _chain_shift_rate(cfg, ratio_geom, tau_in_Nm, F_s_N, k, **kw)
+
+    lo, hi = k_bracket
+    r_lo, r_hi = run(lo), run(hi)
+    f_lo, f_hi = r_lo["rate_per_s"], r_hi["rate_per_s"]
+    trace = [(lo, f_lo), (hi, f_hi)]
+    if f_hi > 0.0 and k_max > hi:  # the ratio still rises: widen the bracket once
+        lo, r_lo, f_lo = hi, r_hi, f_hi
+        hi = k_max
+        r_hi = run(hi)
+        f_hi = r_hi["rate_per_s"]
+        trace.append((hi, f_hi))
+    result = {"ratio_geom": ratio_geom, "tau_in_Nm": tau_in_Nm, "F_s_N": F_s_N,
+              "bracket_rates": (f_lo, f_hi), "evaluations": len(trace), "trace": trace}
+    if not f_lo > 0.0 > f_hi:  # (nan fails too)
+        best = min((r_lo, r_hi), key=lambda r: abs(r["rate_per_s"]))
+        return {**result, **best, "kappa": None, "converged": False,
+                "reason": f"no bracket: rate {f_lo:+.3f} /s at k = {lo:g}, "
+                          f"{f_hi:+.3f} /s at k = {hi:g}"}
+    runs = [r_lo, r_hi]
+
+    class _Held(Exception):
+        pass
+
+    known = {lo: f_lo, hi: f_hi}  # brentq asks for the ends first
+
+    def rate(k):
+        if k in known:
+            return float(np.clip(known[k], -1e3, 1e3))
+        r = run(k)
+        runs.append(r)
+        trace.append((k, r["rate_per_s"]))
+        if abs(r["rate_per_s"]) < rate_tolerance_per_s:
+            raise _Held
+        # a lost chain (infinite rate) as a large finite one, for the root finder
+        return float(np.clip(r["rate_per_s"], -1e3, 1e3))
+
+    try:
+        brentq(rate, lo, hi, xtol=k_resolution, maxiter=max_iterations)
+    except _Held:
+        pass
+    except RuntimeError:  # brentq's "failed to converge after maxiter"
+        pass
+    r = runs[-1] if abs(runs[-1]["rate_per_s"]) < rate_tolerance_per_s else min(
+        runs, key=lambda r: abs(r["rate_per_s"]))
+    result["evaluations"] = len(trace)
+    converged = abs(r["rate_per_s"]) < rate_tolerance_per_s
+    reason = ""
+    if not converged:
+        up = max((t for t in trace if t[1] > 0.0), key=lambda t: t[0])
+        down = min((t for t in trace if t[1] < 0.0), key=lambda t: t[0])
+        reason = (f"no zero shift rate in {len(trace)} runs: the rate jumps from "
+                  f"{up[1]:+.3f} /s at k = {up[0]:.4f} to {down[1]:+.3f} /s at "
+                  f"k = {down[0]:.4f}")
+    return {**result, **r, "kappa": r["k"] if converged else None, "converged": converged,
+            "reason": reason}
 
 
 def chain_carried_torque_Nm(
@@ -535,8 +650,9 @@ SOURCES = {
 """Source name -> class (each takes the variator parameters)."""
 
 
-_SOURCE_RECORDS = ("declined", "saturated", "measured")
-"""List attributes a source may keep of what it did (the CLI reports them)."""
+_SOURCE_RECORDS = ("declined", "saturated", "measured", "capacity_measured",
+                   "capacity_factors")
+"""Attributes (lists, dicts) in which a source keeps what it did (the CLI reports them)."""
 
 
 def _ask_at(source: OperatingPointSource, ratio: float, force: float,
@@ -544,12 +660,19 @@ def _ask_at(source: OperatingPointSource, ratio: float, force: float,
     """One (ratio, force) of the grid: the capacity factor, then the thrust ratio and the
     loss at each lambda (asked in this order, so that a source may answer the loss from
     the thrust ratio's run and the thrust ratio from the capacity it just measured), and
-    what the source recorded meanwhile."""
-    before = {n: len(getattr(source, n)) for n in _SOURCE_RECORDS if hasattr(source, n)}
+    what the source recorded meanwhile (new list items, new dict entries)."""
+    names = [n for n in _SOURCE_RECORDS if hasattr(source, n)]
+    before = {n: (len(getattr(source, n)) if isinstance(getattr(source, n), list)
+                  else set(getattr(source, n))) for n in names}
     cap = source.capacity_factor(ratio, force)
     rows = [(source.thrust_ratio(ratio, lam, force), source.torque_loss(ratio, lam, force))
             for lam in lambdas]
-    return cap, rows, {n: getattr(source, n)[k:] for n, k in before.items()}
+    records = {}
+    for n in names:
+        now = getattr(source, n)
+        records[n] = (now[before[n]:] if isinstance(now, list)
+                      else {k: v for k, v in now.items() if k not in before[n]})
+    return cap, rows, records
 
 
 def characterize(
@@ -622,7 +745,11 @@ def characterize(
             for (a, c), future in zip(pairs, futures, strict=True):
                 answer = future.result()
                 for name, records in answer[2].items():
-                    getattr(source, name).extend(records)
+                    kept = getattr(source, name)
+                    if isinstance(kept, list):
+                        kept.extend(records)
+                    else:
+                        kept.update(records)
                 fill(a, c, answer)
     names = [source.name] if (kap_mask.any() or cap_mask.any()) else []
     if not (kap_mask.all() and cap_mask.all()):
