@@ -293,6 +293,13 @@ class DetailedChainSource:
             return None
         return float(m["kappa"])
 
+    def answered_ratio(self, ratio_geom, torque_ratio, F_s_N):
+        """The running ratio the chain held at a point :meth:`thrust_ratio` took: it
+        settles a few per cent off the ratio it was laid at, so that is the ratio its
+        thrust ratio and loss belong to (:func:`characterize` moves them onto the grid)."""
+        m = self.measured.get((ratio_geom, torque_ratio, F_s_N))
+        return None if m is None or not m["accepted"] else float(m["ratio_run"])
+
     def torque_loss(self, ratio_geom, torque_ratio, F_s_N):
         """Torque lost on the primary over ``T_max`` at a point :meth:`thrust_ratio` took.
 
@@ -682,8 +689,15 @@ def characterize(
     *,
     progress: Callable[[int, int], None] | None = None,
     workers: int = 1,
+    fill: Literal["literature", "neighbours"] = "literature",
 ) -> CharacterizationResult:
     """Ask ``source`` at every grid point; fill what it declines from the literature.
+
+    A source whose answers belong to another ratio than the one asked (a rig that
+    settles a few per cent off where its chain was laid) says which through
+    ``answered_ratio(ratio, lambda, F_s)``; then each (lambda, F_s) row of the thrust
+    ratio and the loss is interpolated, linearly in ``ln i`` (extrapolated linearly past
+    the outermost answers), from the answered ratios onto the grid's.
 
     Parameters
     ----------
@@ -699,6 +713,11 @@ def characterize(
         Processes to spread the (ratio, force) pairs over (each pair's points run in one
         process, in order, on a copy of ``source``; its records come back into
         ``source``). 1 runs in this process.
+    fill
+        What fills a declined entry: ``"literature"`` (the relations), or
+        ``"neighbours"`` (the source's own answers nearest in lambda for the thrust ratio
+        and the loss, in force for the capacity, linearly between them and held beyond;
+        the literature only where a whole row declined). The masks stay False there.
     """
     check_range("workers", workers, low=1, high=64)
     t0 = time.perf_counter()
@@ -714,7 +733,7 @@ def characterize(
     pairs = [(a, c) for a in range(ni) for c in range(nf)]
     total, done = ni * nf * (nl + 1), 0
 
-    def fill(a: int, c: int, answer: tuple) -> None:
+    def store(a: int, c: int, answer: tuple) -> None:
         nonlocal done
         ratio, force = grid.ratio_geom[a], grid.clamping_force_N[c]
         value, rows, _ = answer
@@ -733,7 +752,7 @@ def characterize(
 
     if workers == 1:
         for a, c in pairs:
-            fill(a, c, _ask_at(source, grid.ratio_geom[a], grid.clamping_force_N[c], lambdas))
+            store(a, c, _ask_at(source, grid.ratio_geom[a], grid.clamping_force_N[c], lambdas))
     else:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
@@ -750,7 +769,20 @@ def characterize(
                         kept.extend(records)
                     else:
                         kept.update(records)
-                fill(a, c, answer)
+                store(a, c, answer)
+    if hasattr(source, "answered_ratio"):
+        ran = np.full((ni, nl, nf), np.nan)
+        for a, b, c in zip(*np.nonzero(kap_mask), strict=True):
+            ran[a, b, c] = source.answered_ratio(grid.ratio_geom[a], lambdas[b],
+                                                 grid.clamping_force_N[c])
+        kap = _onto_grid_ratios(grid.ratio_geom, ran, kap, kap_mask)
+        loss = _onto_grid_ratios(grid.ratio_geom, ran, loss, loss_mask & kap_mask)
+    if fill == "neighbours":
+        kap = _fill_from_neighbours(kap, kap_mask, axis=1)
+        loss = _fill_from_neighbours(loss, loss_mask, axis=1)
+        cap = _fill_from_neighbours(cap, cap_mask, axis=1)
+    elif fill != "literature":
+        raise ParameterError(f"fill = {fill!r}; valid: literature, neighbours")
     names = [source.name] if (kap_mask.any() or cap_mask.any()) else []
     if not (kap_mask.all() and cap_mask.all()):
         names.append("literature")
@@ -761,6 +793,63 @@ def characterize(
     return CharacterizationResult(thrust_map, kap_mask, cap_mask, loss_mask,
                                   list(getattr(source, "declined", [])),
                                   time.perf_counter() - t0)
+
+
+def _onto_grid_ratios(ratios, ran: np.ndarray, values: np.ndarray,
+                      mask: np.ndarray) -> np.ndarray:
+    """``values`` answered at the ratios ``ran`` (per entry), interpolated along the ratio
+    axis (axis 0) onto ``ratios`` where ``mask``: linear in ``ln i`` and ``ln value`` (a
+    local power law, which stays positive), extrapolated by at most half a grid step in
+    ``ln i`` and held beyond, with the slope from the outermost answer to the first one
+    a grid step or more inside it (so that one odd answer at an end cannot be
+    extrapolated far, nor two close ones give a wild slope); a row with a value <= 0 is
+    linear in the value
+    and held beyond its answers. Rows with fewer than two answers, and unmasked entries,
+    stay."""
+    out = values.copy()
+    x_grid = np.log(np.asarray(ratios, dtype=float))
+    for b in range(values.shape[1]):
+        for c in range(values.shape[2]):
+            ok = mask[:, b, c] & np.isfinite(ran[:, b, c])
+            if ok.sum() < 2:
+                continue
+            x, y = np.log(ran[ok, b, c]), values[ok, b, c]
+            order = np.argsort(x)
+            x, y = x[order], y[order]
+            positive = bool(np.all(y > 0.0))
+            if positive:
+                y = np.log(y)
+            est = np.interp(x_grid, x, y)
+            if positive:
+                reach = 0.5 * (x_grid[1] - x_grid[0])
+                lo = np.maximum(x_grid, x[0] - reach) < x[0]
+                hi = np.minimum(x_grid, x[-1] + reach) > x[-1]
+                step = 2.0 * reach
+                first = np.nonzero(x >= x[0] + step)[0]
+                last = np.nonzero(x <= x[-1] - step)[0]
+                j = first[0] if first.size else x.size - 1
+                k = last[-1] if last.size else 0
+                if x[j] > x[0]:
+                    dx = np.maximum(x_grid[lo], x[0] - reach) - x[0]
+                    est[lo] = y[0] + dx * (y[j] - y[0]) / (x[j] - x[0])
+                if x[-1] > x[k]:
+                    dx = np.minimum(x_grid[hi], x[-1] + reach) - x[-1]
+                    est[hi] = y[-1] + dx * (y[-1] - y[k]) / (x[-1] - x[k])
+                est = np.exp(est)
+            out[mask[:, b, c], b, c] = est[mask[:, b, c]]
+    return out
+
+
+def _fill_from_neighbours(values: np.ndarray, mask: np.ndarray, axis: int) -> np.ndarray:
+    """Unmasked entries from the masked ones along ``axis`` (linear between, held beyond);
+    lines with no masked entry stay."""
+    v, m = np.moveaxis(values.copy(), axis, -1), np.moveaxis(mask, axis, -1)
+    idx = np.arange(v.shape[-1])
+    for pos in np.ndindex(v.shape[:-1]):
+        ok = m[pos]
+        if ok.any() and not ok.all():
+            v[pos][~ok] = np.interp(idx[~ok], idx[ok], v[pos][ok])
+    return np.moveaxis(v, -1, axis)
 
 
 @dataclass(frozen=True)
@@ -778,6 +867,8 @@ class ShippedMap:
         ``"detailed"`` (the kind's detailed source) or ``"literature"``.
     n_ratio, n_lambda, n_force, force_min_N, force_max_N
         Grid settings of :func:`default_grid`.
+    fill
+        What fills the entries the source declines (:func:`characterize`).
     why
         Why this source: the detailed models are the dissertation's rigs, which the
         compact-car units lie outside (docs/system-model.md).
@@ -790,6 +881,7 @@ class ShippedMap:
     n_force: int = 4
     force_min_N: float | None = None
     force_max_N: float = 40e3
+    fill: Literal["literature", "neighbours"] = "literature"
     why: str = ""
 
     def grid(self) -> Grid:
@@ -813,6 +905,7 @@ SHIPPED_MAPS: dict[str, ShippedMap] = {
         # 13 ratios: the carried torque has structure narrower than 7 resolve; 4.5-7.5 kN:
         # the rig's elements refuse 8 kN in overdrive, below 4 kN its answers are erratic
         TABLE_5_1_CHAIN, "detailed", n_ratio=13, force_min_N=4.5e3, force_max_N=7.5e3,
+        fill="neighbours",
         why="the reduced counterpart of the dissertation's chain rig: the torque the "
             "multibody chain carries, its holding force and its loss"),
 }

@@ -90,7 +90,7 @@ def run(args) -> int:
             bar.refresh()
 
         result = ch.characterize(params, source, grid, progress=progress,
-                                 workers=args.workers)
+                                 workers=args.workers, fill=shipped.fill)
     out = Path(args.out) if args.out else ch.shipped_map_path(params.map_name)
     out.parent.mkdir(parents=True, exist_ok=True)
     result.map.to_npz(out)
