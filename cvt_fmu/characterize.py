@@ -777,14 +777,18 @@ def characterize(
                                                  grid.clamping_force_N[c])
         kap = _onto_grid_ratios(grid.ratio_geom, ran, kap, kap_mask)
         loss = _onto_grid_ratios(grid.ratio_geom, ran, loss, loss_mask & kap_mask)
+    kap_filled = np.zeros_like(kap_mask)
+    cap_filled = np.zeros_like(cap_mask)
     if fill == "neighbours":
-        kap = _fill_from_neighbours(kap, kap_mask, axis=1)
-        loss = _fill_from_neighbours(loss, loss_mask, axis=1)
-        cap = _fill_from_neighbours(cap, cap_mask, axis=1)
+        kap, kap_filled = _fill_from_neighbours(kap, kap_mask, axis=1)
+        loss, _ = _fill_from_neighbours(loss, loss_mask, axis=1)
+        cap, cap_filled = _fill_from_neighbours(cap, cap_mask, axis=1)
     elif fill != "literature":
         raise ParameterError(f"fill = {fill!r}; valid: literature, neighbours")
     names = [source.name] if (kap_mask.any() or cap_mask.any()) else []
-    if not (kap_mask.all() and cap_mask.all()):
+    if kap_filled.any() or cap_filled.any():
+        names.append("neighbours")
+    if not ((kap_mask | kap_filled).all() and (cap_mask | cap_filled).all()):
         names.append("literature")
     thrust_map = ThrustRatioMap(
         np.array(grid.ratio_geom), np.array(grid.torque_ratio), np.array(grid.clamping_force_N),
@@ -840,16 +844,19 @@ def _onto_grid_ratios(ratios, ran: np.ndarray, values: np.ndarray,
     return out
 
 
-def _fill_from_neighbours(values: np.ndarray, mask: np.ndarray, axis: int) -> np.ndarray:
+def _fill_from_neighbours(values: np.ndarray, mask: np.ndarray,
+                          axis: int) -> tuple[np.ndarray, np.ndarray]:
     """Unmasked entries from the masked ones along ``axis`` (linear between, held beyond);
-    lines with no masked entry stay."""
+    lines with no masked entry stay. Returns the values and where they were filled."""
     v, m = np.moveaxis(values.copy(), axis, -1), np.moveaxis(mask, axis, -1)
+    filled = np.zeros_like(m)
     idx = np.arange(v.shape[-1])
     for pos in np.ndindex(v.shape[:-1]):
         ok = m[pos]
         if ok.any() and not ok.all():
             v[pos][~ok] = np.interp(idx[~ok], idx[ok], v[pos][ok])
-    return np.moveaxis(v, -1, axis)
+            filled[pos][~ok] = True
+    return np.moveaxis(v, -1, axis), np.moveaxis(filled, -1, axis)
 
 
 @dataclass(frozen=True)

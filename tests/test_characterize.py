@@ -1,6 +1,8 @@
 """Specification of the characterisation (cvt_fmu.characterize) and its CLI."""
 
+import dataclasses
 import json
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -11,8 +13,10 @@ from cvt_fmu import characterize as ch
 from cvt_fmu.cli import main
 from cvt_fmu.variator import (
     COMPACT_CAR_PUSH_BELT,
+    TABLE_5_1_CHAIN,
     TABLE_5_4_BELT,
     BeltVariator,
+    ChainVariator,
     ThrustRatioMap,
     gross_slip_mu,
     radii_from_ratio,
@@ -83,7 +87,8 @@ def test_each_shipped_map_loads_and_covers_its_presets_ratio_range(name):
     grid = ch.SHIPPED_MAPS[name].grid()  # made on the grid its settings say
     for axis in ("ratio_geom", "torque_ratio", "clamping_force_N"):
         assert np.allclose(getattr(m, axis), getattr(grid, axis), rtol=1e-12), axis
-    assert np.all(m.thrust_ratio > 0.3) and np.all(m.thrust_ratio < 2.5)
+    # (the rig chain needs up to 4.3 times F_s on the primary in overdrive)
+    assert np.all(m.thrust_ratio > 0.3) and np.all(m.thrust_ratio < 5.0)
     assert np.all(m.capacity_factor > 0.1) and np.all(m.capacity_factor <= 1.2)
 
 
@@ -243,3 +248,104 @@ def test_cli_refuses_a_bad_worker_count_with_one_line(capsys):
                  "--out", "/nonexistent/never.npz"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "workers" in err[0]
+
+
+@dataclass
+class RunsOffTheAskedRatio:
+    """A rig that settles 3 % above the ratio it was asked for, where its thrust ratio is
+    the power law 2 i^-1.5 of the ratio it runs at; it declines lambda = 0.5 at ratio 1."""
+
+    name: str = "shifted"
+    declined: list = None
+
+    def __post_init__(self):
+        self.declined = []
+
+    def thrust_ratio(self, ratio_geom, torque_ratio, F_s_N):
+        if ratio_geom == 1.0 and torque_ratio == 0.5:
+            self.declined.append((ratio_geom, torque_ratio, F_s_N, "no bracket"))
+            return None
+        return 2.0 * (1.03 * ratio_geom) ** -1.5 * (1.0 + torque_ratio)
+
+    def answered_ratio(self, ratio_geom, torque_ratio, F_s_N):
+        return 1.03 * ratio_geom
+
+    def capacity_factor(self, ratio_geom, F_s_N):
+        return None if F_s_N > 20e3 else 0.5
+
+    def torque_loss(self, ratio_geom, torque_ratio, F_s_N):
+        return 0.1
+
+
+def test_answers_at_a_shifted_ratio_are_moved_onto_the_grid_and_gaps_filled_from_neighbours():
+    grid = ch.Grid(ratio_geom=(0.5, 1.0, 2.0), torque_ratio=(0.0, 0.5, 1.0),
+                   clamping_force_N=(10e3, 30e3))
+    result = ch.characterize(BELT, RunsOffTheAskedRatio(), grid, fill="neighbours")
+    m = result.map
+    for a, ratio in enumerate(grid.ratio_geom):
+        for b, lam in enumerate(grid.torque_ratio):
+            if (ratio, lam) == (1.0, 0.5):
+                continue
+            # a power law in ratio is moved exactly, the top end by extrapolation
+            assert m.thrust_ratio[a, b, 0] == pytest.approx(2.0 * ratio**-1.5 * (1 + lam),
+                                                            rel=1e-9)
+    # the declined entry: between its neighbours in lambda, not the literature's value
+    assert not result.thrust_from_source[1, 1, 0]
+    assert m.thrust_ratio[1, 1, 0] == pytest.approx(0.5 * (m.thrust_ratio[1, 0, 0]
+                                                           + m.thrust_ratio[1, 2, 0]))
+    # the capacity declined at 30 kN: held from 10 kN
+    assert np.all(m.capacity_factor[:, 1] == 0.5) and not result.capacity_from_source[:, 1].any()
+    assert np.allclose(m.torque_loss, 0.1)
+
+
+def test_an_odd_answer_at_the_end_of_a_row_is_not_extrapolated_far():
+    ratios = (0.5, 0.561, 0.63, 0.707)
+    ran = np.array([0.577, 0.592, 0.652, 0.727]).reshape(4, 1, 1)
+    values = np.array([2.155, 2.821, 2.405, 1.979]).reshape(4, 1, 1)  # measured at the rig
+    moved = ch._onto_grid_ratios(ratios, ran, values, np.ones_like(values, dtype=bool))
+    # the grid's 0.5 lies 14 % below the first answer: at most half a step (5.8 %) of
+    # extrapolation, on the slope to an answer a step away, then held
+    assert 1.9 < moved[0, 0, 0] < 2.155 and np.all(moved > 0)
+
+
+# -- the rig chain's shipped map against the multibody chain, off the grid -------------------
+RIG_CHAIN = dataclasses.replace(TABLE_5_1_CHAIN, lubrication_flow_m3_s=0.0,
+                                leakage_conductance_m3_s_Pa=0.0)  # the rig has no pump
+
+
+def _rig_chain_formula_Nm(ratio, force):
+    r_p, _ = radii_from_ratio(ratio, RIG_CHAIN)
+    return torque_capacity_Nm(force, r_p, 0.25, math.radians(15.0))
+
+
+@pytest.mark.parametrize("ratio, lam, force", [(1.19, 0.7, 7.0e3), (0.6, 0.5, 6.0e3)])
+def test_the_rig_chain_holds_its_ratio_and_delivers_the_torque_of_the_multibody_chain(
+        ratio, lam, force):
+    m = shipped_map("table_5_1_chain")
+    assert m.source.startswith("chain.ChainCVT")
+    tau = lam * m.capacity(ratio, force) * _rig_chain_formula_Nm(ratio, force)
+    detailed = ch.chain_zero_shift_thrust(RIG_CHAIN, ratio, tau, force)
+    assert detailed["converged"]
+    # compared where the chain settled (it runs a few per cent off where it was laid)
+    ratio_run = detailed["ratio_run"]
+    lam_run = tau / (m.capacity(ratio_run, force) * _rig_chain_formula_Nm(ratio_run, force))
+    reduced = ChainVariator(RIG_CHAIN, ratio_geom_start=ratio_run)  # reads the shipped map
+    kappa = reduced.thrust_ratio(ratio_run, lam_run, force)
+    # measured +0.0 % / +1.2 % (kappa 1.018 / 2.456 against 1.018 / 2.426)
+    assert kappa == pytest.approx(detailed["kappa"], rel=0.05)
+    u = dict(tau_in=tau, w_out=20.0, F_p=kappa * force, F_s=force, J_in_extra=0.0)
+    y = [reduced.advance(0.01 * k, 0.01, u) for k in range(300)][-1]
+    assert y["ratio_geom"] == pytest.approx(ratio_run, rel=1e-3)  # held
+    # the torque delivered, the chain's loss included (measured +0.1 % / +1.5 %)
+    assert y["tau_out"] == pytest.approx(detailed["tau_out_Nm"], rel=0.05)
+
+
+def test_the_rig_chains_capacity_is_the_torque_the_multibody_chain_carries():
+    ratio, force = 1.5, 5.2e3  # off the grid
+    reduced = ChainVariator(RIG_CHAIN, ratio_geom_start=ratio)
+    y = reduced.advance(0.0, 0.01, dict(tau_in=0.0, w_out=20.0, F_p=force, F_s=force,
+                                        J_in_extra=0.0))
+    carried = ch.chain_carried_torque_Nm(RIG_CHAIN, ratio, force)
+    # measured 76.3 against 77.1 N.m (-1.0 %); the formula would say 199 N.m
+    assert y["torque_capacity"] == pytest.approx(carried, rel=0.05)
+    assert carried < 0.6 * _rig_chain_formula_Nm(ratio, force)
