@@ -223,7 +223,9 @@ class DetailedChainSource:
     ``thrust_window_s``). A point is declined (None, reason in ``declined``) without a
     bracket in ``k_bracket``, without convergence, or where the chain does not carry the
     input torque (``-tau_chain_in < carried_fraction tau_in``: the driver runs away).
-    Every search is kept in ``measured``, keyed by ``(ratio, lambda, F_s)``.
+    Every search is kept in ``measured``, keyed by ``(ratio, lambda, F_s)``. The chain
+    settles a few per cent off the ratio it was laid at: :meth:`answered_ratio` says where,
+    and :func:`characterize` moves the answers onto the grid's ratios.
 
     **Torque loss** (:meth:`torque_loss`): for a point :meth:`thrust_ratio` accepted,
     the torque the chain loses on the primary over ``T_max``,
