@@ -908,7 +908,9 @@ SHIPPED_MAPS: dict[str, ShippedMap] = {
         why="the dissertation's chain (30 mm links, 93 kN/m elements) cannot carry the "
             "compact unit's 10-40 kN"),
     "table_5_4_belt": ShippedMap(
-        TABLE_5_4_BELT, "detailed", n_lambda=21,
+        # 50 torque ratios: the kink at the steady limit moves with the ratio (21 left
+        # 0.6 % of random points more than 5 % off next to it, 50 none)
+        TABLE_5_4_BELT, "detailed", n_lambda=50,
         why="the reduced counterpart of the dissertation's belt rig: its steady wrap"),
     "table_5_1_chain": ShippedMap(
         # 13 ratios: the carried torque has structure narrower than 7 resolve; 4.5-7.5 kN:

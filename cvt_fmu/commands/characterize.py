@@ -40,7 +40,7 @@ def register(subparsers) -> None:
     p.add_argument("--ratios", type=int, default=None,
                    help="grid points in ratio (default: the shipped map's, 7 or 13)")
     p.add_argument("--lambdas", type=int, default=None,
-                   help="grid points in torque ratio (default: the shipped map's, 6 or 21)")
+                   help="grid points in torque ratio (default: the shipped map's, 6 or 50)")
     p.add_argument("--forces", type=int, default=None,
                    help="grid points in clamping force (default: the shipped map's, 4)")
     p.add_argument("--force-max", type=float, default=None, metavar="N",
