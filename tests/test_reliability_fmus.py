@@ -150,6 +150,8 @@ class Instance:
         var = self.var[name]
         if var.type == "Integer":
             self.fmu.setInteger([var.valueReference], [int(value)])
+        elif var.type == "String":
+            self.fmu.setString([var.valueReference], [str(value)])
         else:
             self.fmu.setReal([var.valueReference], [float(value)])
 
@@ -255,6 +257,28 @@ def test_out_of_range_tunable_parameter_is_refused_naming_it(open_instance, name
     assert status == fmi2Error
     assert parameter in text and f"{bad:g}" in text and "range" in text, text
     inst.set(parameter, float(start))  # put back: the instance steps on
+    assert all(math.isfinite(x) for x in inst.step(0.01, 0.01, good))
+    inst.close()
+
+
+def test_a_map_of_the_other_kind_is_refused_and_a_rig_map_is_taken(open_instance):
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Discard, fmi2Error
+
+    inst = open_instance("BeltCVT")
+    good = GOOD_INPUTS["BeltCVT"]
+    inst.step(0.0, 0.01, good)
+    inst.set("map_name", "table_5_1_chain")  # the chain rig's map on a belt
+    logged = len(inst.log)
+    with pytest.raises(FMICallException) as info:
+        inst.step(0.01, 0.01, good)
+    assert info.value.status == fmi2Discard
+    messages = inst.log[logged:]
+    assert len(messages) == 1, messages
+    status, text = messages[0]
+    assert status == fmi2Error
+    assert "map_name" in text and "table_5_1_chain" in text and "table_5_4_belt" in text, text
+    inst.set("map_name", "table_5_4_belt")  # a belt map of another preset is taken
     assert all(math.isfinite(x) for x in inst.step(0.01, 0.01, good))
     inst.close()
 
