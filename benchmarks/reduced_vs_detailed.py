@@ -14,6 +14,10 @@ Prints, at operating points that are not grid points of the maps:
   against the steady wrap's (``belt_steady.thrust_ratio_steady``) at fixed points and over
   random ones, and the reduced ``torque_capacity`` at the map's holding force at the
   steady limit against the steady wrap's largest torque.
+* **belt rig, the transient pass** (``belt.operating_point``, model 2, the pass of
+  docs/belt.md): why it cannot supply the map. At each ratio and input torque the pass's
+  own pass-mean axial forces give its thrust ratio and, with its driven force as ``F_s``,
+  the torque ratio at which the map and the steady wrap are read.
 
 Usage: ``.venv/bin/python benchmarks/reduced_vs_detailed.py [--chain-only | --belt-only]``
 (the chain part takes about 2 minutes on one core: each point runs the chain's searches).
@@ -29,7 +33,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from cvt_fmu import belt_steady
+from cvt_fmu import belt, belt_steady
 from cvt_fmu import characterize as ch
 from cvt_fmu.variator import (
     TABLE_5_1_CHAIN,
@@ -44,6 +48,10 @@ from cvt_fmu.variator import (
 
 CHAIN_POINTS = [(0.75, 0.3, 5.0e3), (0.95, 0.5, 6.0e3), (1.19, 0.7, 7.0e3), (1.5, 0.3, 5.2e3),
                 (1.85, 0.5, 6.8e3), (0.6, 0.5, 6.0e3), (1.3, 0.9, 4.8e3), (0.85, 0.1, 7.2e3)]
+# (ratio, input torque [N.m]); at (1.8, 200 N.m) the pass had not returned after 4 minutes
+TRANSIENT_POINTS = [(0.9, 50.0), (0.9, 100.0), (0.9, 200.0), (1.2, 50.0), (1.2, 100.0),
+                    (1.2, 200.0), (1.5, 50.0), (1.5, 100.0), (1.5, 200.0), (1.8, 50.0),
+                    (1.8, 100.0)]
 BELT_POINTS = [(0.55, 0.33, 17e3), (0.9, 0.62, 23e3), (1.13, 0.71, 31e3), (1.45, 0.47, 12e3),
                (1.85, 0.15, 26e3)]
 
@@ -124,6 +132,26 @@ def belt_rig() -> None:
               f"{y['torque_capacity']:.1f} / {steady:.1f} N.m {pct(y['torque_capacity'], steady)}")
 
 
+def belt_transient() -> None:
+    params = TABLE_5_4_BELT
+    reduced = BeltVariator(params)
+    mu, beta = gross_slip_mu(params.friction_law), params.half_sheave_angle_rad
+    print("belt rig, transient pass (model 2) / map / steady wrap, at the pass's own F_s")
+    for ratio, tau in TRANSIENT_POINTS:
+        t0 = time.perf_counter()
+        op = belt.operating_point(ratio, tau, 20e3, model=2)
+        F_s = op.axial_force_driven_N
+        r_p, _ = radii_from_ratio(ratio, params)
+        lam = tau / torque_capacity_Nm(F_s, r_p, mu, beta)
+        lam_max = belt_steady.max_torque_ratio(ratio, params)
+        fresh = lam_max if lam > lam_max else belt_steady.thrust_ratio_steady(ratio, lam, params)
+        print(f"  ratio {ratio}, {tau:.0f} N.m: F_p / F_s {op.axial_force_driver_N / 1e3:.2f} / "
+              f"{F_s / 1e3:.2f} kN, lambda {lam:.3f}; kappa {op.thrust_ratio:.3f} / "
+              f"{reduced.thrust_ratio(ratio, lam, F_s):.3f} / {fresh:.3f}; slip {op.slip:.3f}, "
+              f"exit reached: {op.completed}; tau_out {op.transmitted_torque_Nm:.1f} / load "
+              f"{op.load_torque_Nm:.1f} N.m [{time.perf_counter() - t0:.1f} s]", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     group = parser.add_mutually_exclusive_group()
@@ -132,6 +160,7 @@ def main() -> None:
     args = parser.parse_args()
     if not args.chain_only:
         belt_rig()
+        belt_transient()
     if not args.belt_only:
         chain_rig()
 

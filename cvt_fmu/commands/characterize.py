@@ -1,9 +1,10 @@
 """``cvt-fmu characterize belt|chain``: the maps the reduced variator reads.
 
 Runs the detailed model (``--source detailed``: the belt's steady wrap equilibrium,
-``cvt_fmu.belt_steady``; the multibody chain, the torque it carries for the capacity and
-a held primary sheave for the thrust ratio) over a grid of ratio x torque ratio x
-clamping force, fills what it cannot answer from the literature relations, and writes
+``cvt_fmu.belt_steady``; the multibody chain, the torque it carries for the capacity,
+Ide's zero-shift search for the thrust ratio and the torque it loses) over a grid of
+ratio x torque ratio x clamping force, fills what it cannot answer (from the literature
+relations, or for the chain rig's map from the chain's own neighbouring answers), and writes
 the map as .npz (default: the preset's shipped map, ``cvt_fmu/data/maps/<map_name>.npz``;
 the compact-car unit of KIND unless ``--preset`` names another). Source and grid default
 to the shipped map's settings (``characterize.SHIPPED_MAPS``), so the bare command
