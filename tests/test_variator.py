@@ -326,6 +326,32 @@ def test_micro_slip_grows_with_torque_and_turns_into_macro_slip_at_capacity():
     assert slip_at_torque_ratio(1.2) > 0.3  # beyond capacity: gross slip
 
 
+LOSSLESS = dataclasses.replace(BELT, drag_torque_Nm=0.0, drag_per_speed_Nm_s_rad=0.0,
+                               torque_loss_fraction=0.0, pump_displacement_m3_rev=0.0,
+                               lubrication_flow_m3_s=0.0)
+
+
+@pytest.mark.parametrize("friction_model", [1, 2, 3, 4])
+def test_zero_slip_loses_nothing_in_slip(friction_model):
+    # no torque, the primary at the kinematic speed w_out * ratio: nothing slides
+    params = dataclasses.replace(LOSSLESS, friction_model=friction_model)
+    u = hold_inputs(1.0, 0.0, 150.0, params=params)
+    model = BeltVariator(params, ratio_geom_start=1.0, w_in_start_rad_s=150.0)
+    for y in run(model, [u] * 50):
+        assert y["slip"] == 0.0 and y["P_slip"] == 0.0
+
+
+@pytest.mark.parametrize("lam", [0.05, 0.2, 0.5, 0.8])
+def test_slip_loss_is_the_slip_fraction_of_the_power_and_vanishes_with_it(lam):
+    """With no other loss and a steady state, P_slip = P_in s: what slides is lost."""
+    u = hold_inputs(1.0, 100.0, 150.0, safety=1.0, params=LOSSLESS)
+    u["tau_in"] = lam * 100.0
+    model = BeltVariator(LOSSLESS, ratio_geom_start=1.0, w_in_start_rad_s=150.0)
+    y = run(model, [u] * 300)[-1]
+    assert 0.0 < y["slip"] < 0.03
+    assert y["P_slip"] == pytest.approx(y["P_in"] * y["slip"], rel=2e-3)
+
+
 @given(
     st.lists(
         st.tuples(
