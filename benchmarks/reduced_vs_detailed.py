@@ -18,6 +18,10 @@ Prints, at operating points that are not grid points of the maps:
   docs/belt.md): why it cannot supply the map. At each ratio and input torque the pass's
   own pass-mean axial forces give its thrust ratio and, with its driven force as ``F_s``,
   the torque ratio at which the map and the steady wrap are read.
+* **chain rig, polygonal action**: the multibody chain's driven torque at its
+  link-passing frequency (amplitude of the spectrum's peak there, and of its second
+  harmonic) against its mean; the reduced model reports the frequency only, its step
+  means carry no ripple.
 
 Usage: ``.venv/bin/python benchmarks/reduced_vs_detailed.py [--chain-only | --belt-only]``
 (the chain part takes about 2 minutes on one core: each point runs the chain's searches).
@@ -35,6 +39,7 @@ import numpy as np
 
 from cvt_fmu import belt, belt_steady
 from cvt_fmu import characterize as ch
+from cvt_fmu.chain import chain_case, link_passing_frequency_Hz, simulate_chain
 from cvt_fmu.variator import (
     TABLE_5_1_CHAIN,
     TABLE_5_4_BELT,
@@ -93,6 +98,30 @@ def chain_rig() -> None:
               f" (ratio held at {y['ratio_geom']:.4f}); capacity {capacity:.1f} / "
               f"{carried:.1f} N.m {pct(capacity, carried)}; slip {y['slip']:.4f} / "
               f"{detailed['slip']:.3f} [{time.perf_counter() - t0:.0f} s]", flush=True)
+
+
+def chain_ripple() -> None:
+    p = chain_case(1)
+    dt = 5e-4
+    print("chain rig, polygonal action (0.6 s runs from matching speeds, spectrum after 0.2 s)")
+    for tau, w_out in ((25.0, 20.0), (50.0, 20.0), (100.0, 20.0), (50.0, 40.0)):
+        r = simulate_chain(p, duration_s=0.6, tau_in_Nm=tau, w_out_rad_s=w_out,
+                           record_interval_s=dt,
+                           initial_driver_speed_rad_s=w_out * p.driven_radius_m / p.driver_radius_m)
+        x = np.asarray(r["torque_driven"][r.time_s > 0.2], dtype=float)
+        mean = x.mean()
+        freq = np.fft.rfftfreq(x.size, dt)
+        amp = 2.0 * np.abs(np.fft.rfft((x - mean) * np.hanning(x.size))) / (0.5 * x.size)
+        f_link = link_passing_frequency_Hz(r, last_s=0.4)
+
+        def peak(f, amp=amp, freq=freq):
+            k = int(np.argmin(np.abs(freq - f)))
+            return float(amp[max(k - 2, 0):k + 3].max())
+
+        print(f"  {tau:.0f} N.m in, driven {w_out:.0f} rad/s: mean driven torque {mean:.1f} N.m, "
+              f"link passing {f_link:.1f} Hz, amplitude there {peak(f_link):.2f} N.m "
+              f"({peak(f_link) / abs(mean):.3f} of the mean), at twice it {peak(2 * f_link):.2f} "
+              f"N.m, peak to peak {np.ptp(x):.1f} N.m", flush=True)
 
 
 def belt_rig() -> None:
@@ -162,6 +191,7 @@ def main() -> None:
         belt_rig()
         belt_transient()
     if not args.belt_only:
+        chain_ripple()
         chain_rig()
 
 
