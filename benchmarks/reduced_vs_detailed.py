@@ -39,7 +39,12 @@ import numpy as np
 
 from cvt_fmu import belt, belt_steady
 from cvt_fmu import characterize as ch
-from cvt_fmu.chain import chain_case, link_passing_frequency_Hz, simulate_chain
+from cvt_fmu.chain import (
+    chain_case,
+    driven_torque_spectrum,
+    link_passing_frequency_Hz,
+    simulate_chain,
+)
 from cvt_fmu.variator import (
     TABLE_5_1_CHAIN,
     TABLE_5_4_BELT,
@@ -108,10 +113,7 @@ def chain_ripple() -> None:
         r = simulate_chain(p, duration_s=0.6, tau_in_Nm=tau, w_out_rad_s=w_out,
                            record_interval_s=dt,
                            initial_driver_speed_rad_s=w_out * p.driven_radius_m / p.driver_radius_m)
-        x = np.asarray(r["torque_driven"][r.time_s > 0.2], dtype=float)
-        mean = x.mean()
-        freq = np.fft.rfftfreq(x.size, dt)
-        amp = 2.0 * np.abs(np.fft.rfft((x - mean) * np.hanning(x.size))) / (0.5 * x.size)
+        freq, amp, mean = driven_torque_spectrum(r, after_s=0.2)
         f_link = link_passing_frequency_Hz(r, last_s=0.4)
 
         def peak(f, amp=amp, freq=freq):
@@ -121,13 +123,14 @@ def chain_ripple() -> None:
         print(f"  {tau:.0f} N.m in, driven {w_out:.0f} rad/s: mean driven torque {mean:.1f} N.m, "
               f"link passing {f_link:.1f} Hz, amplitude there {peak(f_link):.2f} N.m "
               f"({peak(f_link) / abs(mean):.3f} of the mean), at twice it {peak(2 * f_link):.2f} "
-              f"N.m, peak to peak {np.ptp(x):.1f} N.m", flush=True)
+              f"N.m, peak to peak {np.ptp(r['torque_driven'][r.time_s > 0.2]):.1f} N.m", flush=True)
 
 
 def belt_rig() -> None:
     params = TABLE_5_4_BELT
     m = shipped_map(params.map_name)
     reduced = BeltVariator(params)
+    steady = ch.DetailedBeltSource(params)  # the source the map was made from
     print(f"belt rig, map {params.map_name} ({m.source}); map / steady wrap")
     for ratio, lam, force in BELT_POINTS:
         fresh = belt_steady.thrust_ratio_steady(ratio, lam, params)
@@ -140,9 +143,8 @@ def belt_rig() -> None:
         ratio = float(np.exp(rng.uniform(math.log(params.ratio_geom_min),
                                           math.log(params.ratio_geom_max))))
         lam, force = float(rng.uniform(0.0, 1.0)), float(rng.uniform(10e3, 40e3))
-        lam_max = belt_steady.max_torque_ratio(ratio, params)
-        # past the steady limit the map holds the limit value
-        fresh = lam_max if lam > lam_max else belt_steady.thrust_ratio_steady(ratio, lam, params)
+        # past the steady limit the source (and the map) holds the limit value
+        fresh = steady.thrust_ratio(ratio, lam, force)
         errors.append(abs(reduced.thrust_ratio(ratio, lam, force) / fresh - 1.0))
     errors = np.array(errors)
     print(f"  2000 random points (seed 1): largest {100 * errors.max():.2f} %, 95th "
@@ -172,8 +174,7 @@ def belt_transient() -> None:
         F_s = op.axial_force_driven_N
         r_p, _ = radii_from_ratio(ratio, params)
         lam = tau / torque_capacity_Nm(F_s, r_p, mu, beta)
-        lam_max = belt_steady.max_torque_ratio(ratio, params)
-        fresh = lam_max if lam > lam_max else belt_steady.thrust_ratio_steady(ratio, lam, params)
+        fresh = ch.DetailedBeltSource(params).thrust_ratio(ratio, lam, F_s)
         print(f"  ratio {ratio}, {tau:.0f} N.m: F_p / F_s {op.axial_force_driver_N / 1e3:.2f} / "
               f"{F_s / 1e3:.2f} kN, lambda {lam:.3f}; kappa {op.thrust_ratio:.3f} / "
               f"{reduced.thrust_ratio(ratio, lam, F_s):.3f} / {fresh:.3f}; slip {op.slip:.3f}, "

@@ -887,6 +887,21 @@ def link_passing_frequency_Hz(result: SimulationResult, *, last_s: float | None 
     return float(w / np.mean(pitches))
 
 
+def driven_torque_spectrum(result: SimulationResult, *, after_s: float
+                           ) -> tuple[np.ndarray, np.ndarray, float]:
+    """Amplitude spectrum of the driven pulley's chain torque after ``after_s``.
+
+    Returns ``(frequency_Hz, amplitude_Nm, mean_Nm)``: a Hann-windowed FFT of the torque
+    less its mean, scaled so that a sinusoid of amplitude ``A`` shows as ``A``.
+    """
+    t = result.time_s
+    x = np.asarray(result["torque_driven"][t > after_s], dtype=float)
+    mean = float(x.mean())
+    freq = np.fft.rfftfreq(x.size, t[1] - t[0])
+    amp = 2.0 * np.abs(np.fft.rfft((x - mean) * np.hanning(x.size))) / (0.5 * x.size)
+    return freq, amp, mean
+
+
 def wrap_passages(
     result: SimulationResult, pulley: Literal["driver", "driven"], *, min_samples: int = 6
 ) -> list[slice]:

@@ -12,6 +12,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..chain import driven_torque_spectrum
 from ..results import SimulationResult
 from . import save_figure
 
@@ -113,13 +114,7 @@ def plot_snapshot(result: SimulationResult, path, *, index: int = -1) -> Path:
 def plot_torque_spectrum(result: SimulationResult, path, *, after_s: float,
                          link_passing_Hz: float) -> Path:
     """Amplitude spectrum of the driven pulley's chain torque after ``after_s``."""
-    t = result.time_s
-    sel = t > after_s
-    x = np.asarray(result["torque_driven"][sel], dtype=float)
-    x = x - x.mean()
-    dt = t[1] - t[0]
-    freq = np.fft.rfftfreq(x.size, dt)
-    amp = 2.0 * np.abs(np.fft.rfft(x * np.hanning(x.size))) / (0.5 * x.size)
+    freq, amp, _ = driven_torque_spectrum(result, after_s=after_s)
     fig, ax = plt.subplots(figsize=(7, 2.6))
     ax.plot(freq, amp, lw=0.8)
     for k in (1, 2, 3):
