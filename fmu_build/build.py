@@ -8,7 +8,8 @@ can bundle whole packages, write the build id, and leave the source tree untouch
 An FMU's layout::
 
     modelDescription.xml
-    binaries/linux64/<Name>.so, binaries/win64/<Name>.dll   (pythonfmu's C wrapper)
+    binaries/linux64/<Name>.so       the front (fmu_build/front.py) over pythonfmu's wrapper
+    binaries/linux64/<Name>_pythonfmu.so, binaries/win64/<Name>.dll   (pythonfmu's C wrapper)
     resources/slavemodule.txt        name of the slave script (one per FMU, unique)
     resources/cvtfmu_<name>.py       the slave script: one ModelAdapter subclass
     resources/build_id.txt           hash of the bundled code, the same for one build
@@ -37,6 +38,7 @@ import cvt_fmu
 from cvt_fmu.errors import CvtFmuError, ParameterError
 
 from .adapter import BUILD_ID_FILE
+from .front import WRAPPER_SUFFIX, front_binary
 
 __all__ = ["FMU_NAMES", "SLAVE_DIR", "BuildError", "Bundle", "build_fmu", "build_fmus", "bundle"]
 
@@ -148,12 +150,21 @@ def _model_description(script: Path, build_id: str) -> tuple[str, bytes]:
 
 
 def _binaries(model_identifier: str) -> list[tuple[str, bytes]]:
+    """pythonfmu's wrappers; on linux64 under the front's name for them, the front as the
+    FMU's binary (:mod:`fmu_build.front`)."""
     src = Path(pythonfmu.__file__).resolve().parent / "resources" / "binaries"
-    found = [
-        (f"binaries/{path.parent.relative_to(src).as_posix()}/{model_identifier}{path.suffix}",
-         path.read_bytes())
-        for path in sorted(src.rglob("*")) if path.suffix in _BINARY_SUFFIXES
-    ]
+    found = []
+    for path in sorted(src.rglob("*")):
+        if path.suffix not in _BINARY_SUFFIXES:
+            continue
+        platform = path.parent.relative_to(src).as_posix()
+        if platform == "linux64":
+            found.append((f"binaries/linux64/{model_identifier}{WRAPPER_SUFFIX}",
+                          path.read_bytes()))
+            found.append((f"binaries/linux64/{model_identifier}.so", front_binary()))
+        else:
+            found.append((f"binaries/{platform}/{model_identifier}{path.suffix}",
+                          path.read_bytes()))
     if not found:
         # e.g. a process that has loaded a pythonfmu FMU imports pythonfmu from that FMU's
         # resources, which carry its Python files only: never write an FMU without binary

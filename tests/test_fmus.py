@@ -752,9 +752,12 @@ def run_c_host(c_host, fmu: Path, tmp_path, env_extra, steps=20):
     )
 
 
-def test_c_host_without_libpython_cannot_load_the_binary(fmu_dir, c_host, tmp_path):
+def test_c_host_without_libpython_is_told_at_instantiation(fmu_dir, c_host, tmp_path):
+    """The front loads; pythonfmu's wrapper behind it cannot, and the logger says why."""
     proc = run_c_host(c_host, fmu_path(fmu_dir, "Vehicle"), tmp_path, {})
-    assert proc.returncode == 3 and "undefined symbol: _Py" in proc.stdout
+    assert proc.returncode == 5, proc.stdout + proc.stderr
+    assert "cannot load pythonfmu's wrapper" in proc.stderr
+    assert "undefined symbol: _Py" in proc.stderr
 
 
 def test_c_host_that_loads_libpython_first_runs_the_fmu(fmu_dir, c_host, tmp_path):
