@@ -6,7 +6,7 @@ A :class:`DynamicModel` has named inputs and outputs described by :class:`Port`
 this interface: they register the ports with their units, check inputs against the
 declared ranges, and call ``advance``; tests drive the same models without any FMU.
 
-Names follow the FMU contract (``../shared/fmu-interface.md``): ``tau_in``, ``w_out``,
+Names follow the FMU contract (docs/fmus.md): ``tau_in``, ``w_out``,
 ``F_p``, ...
 """
 
@@ -41,6 +41,9 @@ class Port:
         Start value (initial input, or initial output before the first step).
     low, high
         Accepted range; an input outside it (or non-finite) is refused.
+    discrete
+        The value changes only at events (a flag, a gear number): FMI variability
+        ``discrete`` instead of ``continuous``.
     """
 
     name: str
@@ -49,6 +52,7 @@ class Port:
     start: float = 0.0
     low: float = -math.inf
     high: float = math.inf
+    discrete: bool = False
 
     def check(self, value: float) -> float:
         """Return ``value`` or raise :class:`InputError` naming the port and its range."""
@@ -71,6 +75,9 @@ class DynamicModel(ABC):
 
     INPUTS: ClassVar[tuple[Port, ...]] = ()
     OUTPUTS: ClassVar[tuple[Port, ...]] = ()
+    #: the longest step :meth:`advance` accepts [s]; a longer one is refused before any
+    #: work (the substep loops are linear in the step size)
+    MAX_STEP_S: ClassVar[float] = 10.0
 
     @classmethod
     def input_names(cls) -> tuple[str, ...]:

@@ -587,8 +587,10 @@ class Engine(DynamicModel):
         Port("bsfc", "kg/J", "brake-specific fuel consumption (0 when brake power <= 0)"),
         Port("efficiency", "1", "brake power / fuel power (0 when either is <= 0)"),
         Port("P_launch_loss", "W", "power lost in the converter / clutch (step mean)"),
-        Port("lockup", "1", "1 while the lock-up / start clutch is locked, else 0"),
-        Port("fuel_cut", "1", "1 while fuel is cut (overrun or rev limiter), else 0"),
+        Port("lockup", "1", "1 while the lock-up / start clutch is locked, else 0",
+             discrete=True),
+        Port("fuel_cut", "1", "1 while fuel is cut (overrun or rev limiter), else 0",
+             discrete=True),
     )
 
     def __init__(self, params: EngineParams = ENGINE_1P8L_SI) -> None:

@@ -43,8 +43,8 @@ def check_range(
         raise error(f"{name} = {value!r} is not a number") from None
     ok_low = x >= low if low_inclusive else x > low
     ok_high = x <= high if high_inclusive else x < high
-    if x != x or not (ok_low and ok_high):
-        # an infinite bound is never attained: show it open
+    # an infinite bound is never attained: +-inf is outside [0, inf) as the message says
+    if x != x or x in (float("inf"), float("-inf")) or not (ok_low and ok_high):
         lb = "[" if low_inclusive and low != float("-inf") else "("
         hb = "]" if high_inclusive and high != float("inf") else ")"
         u = f" {unit}" if unit else ""

@@ -213,9 +213,10 @@ _OUTPUTS = (
     Port("P_in", "W", "power in at the input over the step, tau_in x mean input speed"),
     Port("P_out", "W", "power out at the output shaft over the step"),
     Port("E_kin", "J", "kinetic energy of the pump side (with J_in_extra), end of step"),
-    Port("gear", "1", "engaged gear 1..6", 1.0),
-    Port("lockup", "1", "1 while the converter lock-up clutch is locked, else 0"),
-    Port("shifting", "1", "1 during a shift, else 0"),
+    Port("gear", "1", "engaged gear 1..6", 1.0, discrete=True),
+    Port("lockup", "1", "1 while the converter lock-up clutch is locked, else 0",
+         discrete=True),
+    Port("shifting", "1", "1 during a shift, else 0", discrete=True),
 )
 _OUTPUT_NAMES = tuple(p.name for p in _OUTPUTS)
 

@@ -48,7 +48,7 @@ from pythonfmu.variables import Boolean, String
 
 import cvt_fmu
 from cvt_fmu.dynamic import DynamicModel
-from cvt_fmu.errors import CvtFmuError
+from cvt_fmu.errors import CvtFmuError, ParameterError, check_range
 
 from .units import base_unit, unit_definitions_xml, unit_from_field_name
 from .variables import RangedInteger, UnitReal
@@ -272,6 +272,7 @@ class ModelAdapter(Fmi2Slave):
         self.author = "cvt-fmu"
         self._values: list[Any] = []
         self._role: list[int] = []
+        self._kind: list[str] = []  # "real" | "integer" | "boolean" | "string"
         self._names: list[str] = []
         self._u: dict[str, float] = {}
         self._model: DynamicModel | None = None
@@ -279,7 +280,6 @@ class ModelAdapter(Fmi2Slave):
         self._param_slots: list[tuple[ParameterSlot, int]] = []
         self._params_changed = False
         self._failure: str | None = None
-        self._refused_state: str | None = None  # why the last setFMUstate was refused
         self._initialized = False
         self._register_ports()
         self._register_parameters()
@@ -292,14 +292,21 @@ class ModelAdapter(Fmi2Slave):
             vr for slot, vr in self._param_slots if slot.name in self.fixed_parameters
         )
         self._fixed_at_init: dict[int, Any] = {}
+        self._slot_of = {vr: slot for slot, vr in self._param_slots}
+        self._vrs_of_kind = {
+            kind: frozenset(vr for vr, k in enumerate(self._kind) if k == kind)
+            for kind in ("real", "integer", "boolean", "string")
+        }
+        self._input_vrs = frozenset(vr for vr, r in enumerate(self._role) if r == _INPUT)
         self._warn_if_foreign_code()
 
     # ------------------------------------------------------------------ registration
 
-    def _add(self, var, role: int, start: Any) -> int:
+    def _add(self, var, role: int, start: Any, kind: str = "real") -> int:
         vr = len(self._values)
         self._values.append(start)
         self._role.append(role)
+        self._kind.append(kind)
         self._names.append(var.name)
         values = self._values
         var.getter = lambda: values[vr]
@@ -319,7 +326,9 @@ class ModelAdapter(Fmi2Slave):
         for port in self.model_class.OUTPUTS:
             var = UnitReal(
                 port.name, unit=port.unit, description=port.description,
-                causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                causality=Fmi2Causality.output,
+                variability=(Fmi2Variability.discrete if port.discrete
+                             else Fmi2Variability.continuous),
                 initial=Fmi2Initial.calculated,
             )
             self._add(var, _OUTPUT, float(port.start))
@@ -345,7 +354,7 @@ class ModelAdapter(Fmi2Slave):
                 var = Boolean(slot.name, **common)
             else:
                 var = String(slot.name, **common)
-            self._param_slots.append((slot, self._add(var, _PARAMETER, slot.start)))
+            self._param_slots.append((slot, self._add(var, _PARAMETER, slot.start, slot.kind)))
 
     def _warn_if_foreign_code(self) -> None:
         """Warn when this FMU runs another build's ``cvt_fmu`` (first loaded copy wins)."""
@@ -369,30 +378,59 @@ class ModelAdapter(Fmi2Slave):
     # --------------------------------------------------------------- FMI life cycle
 
     def exit_initialization_mode(self):
-        self._fixed_at_init = {vr: self._values[vr] for vr in self._fixed_vrs}
-        self._initialized = True
-        if self._apply_parameters():
-            self._copy_outputs(self._model.outputs())
+        try:
+            self._fixed_at_init = {vr: self._values[vr] for vr in self._fixed_vrs}
+            self._initialized = True
+            if self._apply_parameters():
+                self._copy_outputs(self._model.outputs())
+        except Exception as exc:  # noqa: BLE001 - pythonfmu would make it fmi2Fatal
+            self._internal_error("exit_initialization_mode", exc)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        if self._refused_state is not None:
-            return self._refuse_message(self._refused_state)
+        """One communication step; refused (fmi2Discard) with the FMU left as it was."""
+        try:
+            return self._do_step(current_time, step_size)
+        except Exception as exc:  # noqa: BLE001 - pythonfmu would make it fmi2Fatal
+            return self._internal_error(f"do_step at t = {current_time!r} s", exc)
+
+    def _do_step(self, current_time: float, step_size: float) -> bool:
+        max_step_s = (self.model_class if self._model is None else type(self._model)).MAX_STEP_S
+        if not 0.0 < step_size <= max_step_s:  # False for NaN
+            return self._refuse_message(
+                f"{self.fmu_name}: communication step size = {step_size!r} s is outside "
+                f"the accepted range (0, {max_step_s:g}] s")
+        if current_time - current_time != 0.0:  # NaN or inf
+            return self._refuse_message(
+                f"{self.fmu_name}: current communication point = {current_time!r} s "
+                "must be finite")
         if self._params_changed or self._failure is not None:
             if not self._apply_parameters():
                 return False
-        if not step_size > 0.0:
-            return self._refuse_message(
-                f"{self.fmu_name}: communication step size = {step_size!r} s must be > 0")
         u = self._u
         for name, low, high in self._input_bounds:
             x = u[name]
             if not (low <= x <= high and x - x == 0.0):  # x - x is NaN for inf and NaN
                 return self._refuse(self.model_class.check_inputs, u)
+        model = self._model
+        before = model.get_state()
         try:
-            y = self._model.advance(current_time, step_size, u)
+            y = model.advance(current_time, step_size, u)
         except CvtFmuError as exc:  # a model's own check (step size, combination of inputs)
+            model.set_state(before)
             return self._refuse_message(f"{self.fmu_name} at t = {current_time:g} s: {exc}")
-        return self._copy_outputs(y)
+        except Exception:
+            model.set_state(before)
+            raise
+        if not self._copy_outputs(y):
+            model.set_state(before)  # the step is refused: nothing of it stays
+            return False
+        return True
+
+    def _internal_error(self, where: str, exc: BaseException) -> bool:
+        """An exception the adapter did not expect: logged as fmi2Error, never fatal."""
+        return self._refuse_message(
+            f"{self.fmu_name}: {where} failed ({type(exc).__name__}: {exc}); "
+            "the call was refused")
 
     def _copy_outputs(self, y: Mapping[str, float]) -> bool:
         """Copy the outputs, all or none: a non-finite one refuses the step."""
@@ -427,13 +465,8 @@ class ModelAdapter(Fmi2Slave):
                 )
                 self.log(self._failure, Fmi2Status.error)
                 return False
-        changes = {
-            slot.path: self._values[vr]
-            for slot, vr in self._param_slots
-            if self._values[vr] != _start_of(self._params, slot.path)
-        }
         try:
-            params = _replaced(self._params, changes) if changes else self._params
+            params = self._pending_parameters()
             model = type(self).build_model(params)
             self._check_ports(model)
         except (CvtFmuError, ValueError, TypeError) as exc:
@@ -465,51 +498,152 @@ class ModelAdapter(Fmi2Slave):
     # ------------------------------------------------------------- get / set values
 
     def get_real(self, vrs):
-        values = self._values
-        return [values[vr] for vr in vrs]
+        return self._get(vrs, "real", 0.0)
 
     def set_real(self, vrs, values):
-        store, role, names, u = self._values, self._role, self._names, self._u
-        for vr, x in zip(vrs, values, strict=False):
-            store[vr] = x
-            r = role[vr]
-            if r == _INPUT:
-                u[names[vr]] = x
-            elif r == _PARAMETER:
-                self._params_changed = True
+        self._set(vrs, values, "real")
 
-    get_integer = get_boolean = get_string = get_real
-    set_integer = set_boolean = set_string = set_real
+    def get_integer(self, vrs):
+        return self._get(vrs, "integer", 0)
+
+    def set_integer(self, vrs, values):
+        self._set(vrs, values, "integer")
+
+    def get_boolean(self, vrs):
+        return self._get(vrs, "boolean", False)
+
+    def set_boolean(self, vrs, values):
+        self._set(vrs, values, "boolean")
+
+    def get_string(self, vrs):
+        return self._get(vrs, "string", "")
+
+    def set_string(self, vrs, values):
+        self._set(vrs, values, "string")
+
+    def _get(self, vrs, kind: str, blank):
+        """The values, or (refused, logged as fmi2Error) one ``blank`` per reference."""
+        try:
+            if self._vrs_of_kind[kind].issuperset(vrs):
+                values = self._values
+                return [values[vr] for vr in vrs]
+            self._refuse_message(self._reference_problem(vrs, kind))
+        except Exception as exc:  # noqa: BLE001 - pythonfmu would make it fmi2Fatal
+            self._internal_error("get", exc)
+        return [blank] * len(vrs)
+
+    def _reference_problem(self, vrs, kind: str) -> str:
+        """What is wrong with the first reference of ``vrs`` that is not a ``kind``."""
+        vr = next(vr for vr in vrs if vr not in self._vrs_of_kind[kind])
+        if not 0 <= vr < len(self._values):
+            return (f"{self.fmu_name}: no variable has value reference {vr} "
+                    f"(0..{len(self._values) - 1})")
+        return f"{self.fmu_name}: {self._names[vr]} is of type {self._kind[vr]}, not {kind}"
+
+    def _set(self, vrs, values, kind: str) -> None:
+        """Store the values, all or none: a refused call is logged (fmi2Error) and
+        nothing of it is kept."""
+        try:
+            inputs_only = self._input_vrs.issuperset(vrs)
+            problem = None if inputs_only else self._set_problem(vrs, values, kind)
+            if problem is not None:
+                self._refuse_message(problem)
+                return
+            store, role, names, u = self._values, self._role, self._names, self._u
+            for vr, x in zip(vrs, values, strict=True):
+                store[vr] = x
+                r = role[vr]
+                if r == _INPUT:
+                    u[names[vr]] = x
+                elif r == _PARAMETER:
+                    self._params_changed = True
+        except Exception as exc:  # noqa: BLE001 - pythonfmu would make it fmi2Fatal
+            self._internal_error("set", exc)
+
+    def _set_problem(self, vrs, values, kind: str) -> str | None:
+        """Why this set call is refused, or None: an unknown reference or another type,
+        an output, a fixed parameter after initialisation, a parameter out of its range."""
+        if len(vrs) != len(values):
+            return f"{self.fmu_name}: {len(vrs)} value references for {len(values)} values"
+        if not self._vrs_of_kind[kind].issuperset(vrs):
+            return self._reference_problem(vrs, kind)
+        for vr, x in zip(vrs, values, strict=True):
+            role, name = self._role[vr], self._names[vr]
+            if role == _INPUT:
+                continue  # an input is checked by the step that uses it (fmi2Discard)
+            if role == _OUTPUT:
+                return f"{self.fmu_name}: {name} is an output; only inputs and parameters are set"
+            if self._initialized and vr in self._fixed_at_init and x != self._fixed_at_init[vr]:
+                return (f"{self.fmu_name}: parameter {name} is fixed after initialisation "
+                        f"(set to {x!r}, initialised with {self._fixed_at_init[vr]!r})")
+            slot = self._slot_of[vr]
+            if slot.kind in ("real", "integer"):
+                try:
+                    check_range(name, x, low=slot.low, high=slot.high, unit=slot.unit)
+                except ParameterError as exc:
+                    return f"{self.fmu_name}: parameter {exc}"
+        if self._initialized:
+            # between steps a tunable parameter is checked whole at the set call (before
+            # initialisation ends, parameters are set one by one and checked together
+            # when it ends, so a combination is never judged half-set)
+            return self._parameters_problem(dict(zip(vrs, values, strict=True)))
+        return None
+
+    def _pending_parameters(self, overrides: Mapping[int, Any] | None = None) -> Any:
+        """The parameter dataclass the present values (and ``overrides``) make."""
+        overrides = overrides or {}
+        changes = {
+            slot.path: overrides.get(vr, self._values[vr])
+            for slot, vr in self._param_slots
+            if overrides.get(vr, self._values[vr]) != _start_of(self._params, slot.path)
+        }
+        return _replaced(self._params, changes) if changes else self._params
+
+    def _parameters_problem(self, overrides: Mapping[int, Any]) -> str | None:
+        if not any(self._role[vr] == _PARAMETER for vr in overrides):
+            return None
+        try:
+            self._pending_parameters(overrides)
+        except (CvtFmuError, ValueError, TypeError) as exc:
+            return f"{self.fmu_name}: {exc}"
+        return None
 
     # ------------------------------------------------------------------ FMU state
 
-    def _get_fmu_state(self) -> dict[str, Any]:
+    def _fmu_state(self) -> dict[str, Any]:
         """Every value, the applied parameters' status and the model state (JSON-safe)."""
         state = None if self._model is None else [float(x) for x in self._model.get_state()]
         return {"values": list(self._values), "model_state": state,
                 "initialized": self._initialized,
                 "fixed_at_init": [[vr, v] for vr, v in self._fixed_at_init.items()]}
 
+    def _get_fmu_state(self) -> dict[str, Any]:
+        try:
+            return self._fmu_state()
+        except Exception as exc:  # noqa: BLE001 - pythonfmu would make it fmi2Fatal
+            self._internal_error("get FMU state", exc)
+            return {_INVALID_STATE: f"taken after an error: {type(exc).__name__}"}
+
     def _set_fmu_state(self, state: Mapping[str, Any]) -> None:
         """Restore a state of ours, or refuse it whole and keep the present one.
 
-        pythonfmu 0.7 turns an exception here into fmi2Fatal, so a state that is not
-        what :meth:`_get_fmu_state` writes is logged as an error and every following
-        ``do_step`` is discarded with that message, until a good state is set.
+        A refusal is logged with status error, which the FMU's front binary returns as
+        ``fmi2Error`` from ``fmi2SetFMUstate``; the instance goes on from where it was.
         """
-        problem = self._state_problem(state)
-        if problem is None:
-            before = self._get_fmu_state()
-            try:
-                self._restore(state)
-            except Exception as exc:  # noqa: BLE001 - a foreign state must never be fatal
-                self._restore(before)
-                problem = f"{type(exc).__name__}: {exc}"
+        try:
+            problem = self._state_problem(state)
+            if problem is None:
+                before = self._fmu_state()
+                try:
+                    self._restore(state)
+                except Exception as exc:  # noqa: BLE001 - a foreign state must never be fatal
+                    self._restore(before)
+                    problem = f"{type(exc).__name__}: {exc}"
+        except Exception as exc:  # noqa: BLE001
+            problem = f"{type(exc).__name__}: {exc}"
         if problem is not None:
-            self._refused_state = f"{self.fmu_name}: FMU state refused ({problem})"
-            self.log(self._refused_state, Fmi2Status.error)
-        else:
-            self._refused_state = None
+            self._refuse_message(f"{self.fmu_name}: FMU state refused ({problem}); "
+                                 "the instance keeps its present state")
 
     def _state_problem(self, state: Any) -> str | None:
         """What makes ``state`` something no instance of this FMU wrote, or None."""
@@ -574,12 +708,22 @@ class ModelAdapter(Fmi2Slave):
         root.set("generationTool", f"cvt-fmu {cvt_fmu.__version__} (PythonFMU {PYTHONFMU_VERSION})")
         units = [v.unit for v in self.vars.values() if isinstance(v, UnitReal)]
         root.insert(1, unit_definitions_xml(units))
+        # Every output changes only in doStep (none feeds an input straight through), so
+        # no output depends directly on an input: dependencies="" (without the attribute
+        # FMI 2.0 means "on every input", and loop-analysing importers would see
+        # algebraic loops through Driver -> Engine -> CVT -> Vehicle). After
+        # initialisation the outputs follow from the parameters only.
+        variables = root.find("ModelVariables")
+        parameters = " ".join(
+            str(index) for index, var in enumerate(variables, start=1)
+            if var.get("causality") == "parameter")
         structure = root.find("ModelStructure")
         outputs = structure.find("Outputs")
         if outputs is not None:
             initial = SubElement(structure, "InitialUnknowns")
             for unknown in outputs:
-                SubElement(initial, "Unknown", dict(unknown.attrib))
+                unknown.set("dependencies", "")
+                SubElement(initial, "Unknown", {**unknown.attrib, "dependencies": parameters})
         return root
 
 

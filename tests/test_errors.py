@@ -36,3 +36,20 @@ def test_port_check_refuses_non_finite_and_out_of_range():
     for bad in (-1.0, math.nan, -math.inf, 1e9):
         with pytest.raises(InputError, match=r"^F_s = .* N is outside the accepted range"):
             port.check(bad)
+
+
+@pytest.mark.parametrize(("value", "low", "high", "shown"), [
+    (math.inf, 0.0, math.inf, "[0, inf)"),
+    (-math.inf, -math.inf, 5.0, "(-inf, 5]"),
+    (math.inf, -math.inf, math.inf, "(-inf, inf)"),
+])
+def test_an_infinite_value_is_outside_a_range_open_at_infinity(value, low, high, shown):
+    """The message says the infinite bound is open, so the check must refuse it too."""
+    with pytest.raises(ParameterError) as info:
+        check_range("x", value, low=low, high=high)
+    assert str(info.value) == f"x = {value!r} is outside the accepted range {shown}"
+
+
+def test_a_finite_value_at_a_closed_bound_is_accepted():
+    assert check_range("x", 0.0, low=0.0) == 0.0
+    assert check_range("x", 1e308, low=0.0) == 1e308

@@ -338,23 +338,62 @@ def test_tunable_parameter_changes_between_steps_and_keeps_the_state(toy):
     np.testing.assert_array_equal(second, run_model(model, 10))
 
 
-def test_bad_tunable_change_is_refused_until_corrected(toy):
+def test_bad_tunable_change_is_refused_at_the_set_call_and_not_kept(toy):
     slave = new_slave(toy)
     vr = vr_of(slave)
     run_slave(slave, 3)
     slave.set_real([vr["damping_Nms_rad"]], [0.0])
-    slave.set_real([vr["tau"]], [1.0])
-    assert not slave.do_step(0.03, 0.01)
-    assert any("damping_Nms_rad = 0.0" in m for m in logged(slave))
-    slave.set_real([vr["damping_Nms_rad"]], [0.1])
-    assert slave.do_step(0.03, 0.01)
+    assert any("damping_Nms_rad = 0.0" in m and "(0, inf)" in m for m in logged(slave))
+    assert slave.get_real([vr["damping_Nms_rad"]]) == [0.1]  # nothing of the call kept
+    model = toy.Spin()
+    run_model(model, 3)
+    np.testing.assert_array_equal(run_slave(slave, 4), run_model(model, 4))
+
+
+def test_bad_parameter_before_initialisation_is_refused_when_it_ends(toy):
+    """Set one by one before initialisation, parameters are judged together at its end."""
+    slave = toy.CvtFmuToySpin(instance_name="test", resources=None)
+    slave.set_real([vr_of(slave)["inertia_kgm2"]], [-1.0])
+    assert logged(slave) == []
+    slave.exit_initialization_mode()
+    assert any("inertia_kgm2 = -1.0" in m for m in logged(slave))
+
+
+@pytest.mark.parametrize("bad", [math.inf, -math.inf, math.nan])
+def test_a_non_finite_parameter_is_refused_even_where_the_range_is_open(toy, bad):
+    slave = new_slave(toy)
+    slave.set_real([vr_of(slave)["damping_Nms_rad"]], [bad])
+    assert any(f"damping_Nms_rad = {bad!r}" in m for m in logged(slave)), logged(slave)
+    assert slave.get_real([vr_of(slave)["damping_Nms_rad"]]) == [0.1]
 
 
 def test_fixed_parameter_cannot_change_after_initialisation(toy):
     slave = new_slave(toy)
     slave.set_integer([vr_of(slave)["mode"]], [2])
-    assert not slave.do_step(0.0, 0.01)
     assert any("mode is fixed after initialisation" in m for m in logged(slave))
+    assert slave.get_integer([vr_of(slave)["mode"]]) == [1]
+    np.testing.assert_array_equal(run_slave(slave, 3), run_model(toy.Spin(), 3))
+
+
+def test_an_output_cannot_be_set(toy):
+    slave = new_slave(toy)
+    slave.set_real([vr_of(slave)["w"]], [5.0])
+    assert any("w is an output" in m for m in logged(slave))
+    assert slave.get_real([vr_of(slave)["w"]]) == [0.0]
+
+
+@pytest.mark.parametrize(("call", "vr", "expected"), [
+    ("get_real", 999, "no variable has value reference 999"),
+    ("get_real", -1, "no variable has value reference -1"),
+    ("get_string", 0, "tau is of type real, not string"),
+    ("get_integer", 0, "tau is of type real, not integer"),
+])
+def test_a_wrong_reference_is_refused_with_a_value_of_the_right_type(toy, call, vr, expected):
+    """pythonfmu reads whatever comes back as the C type: a wrong type would be fatal."""
+    slave = new_slave(toy)
+    values = getattr(slave, call)([vr])
+    assert values == [{"get_real": 0.0, "get_string": "", "get_integer": 0}[call]]
+    assert any(expected in m for m in logged(slave)), logged(slave)
 
 
 def test_fmu_state_round_trips_through_json_bytes(toy):
@@ -391,10 +430,71 @@ def test_a_model_that_lacks_the_fmus_ports_is_refused(toy):
     assert any("outputs missing ['P']" in m for m in logged(slave))
 
 
-def test_non_positive_step_size_is_refused(toy):
+@pytest.mark.parametrize("dt", [0.0, -0.01, math.nan, math.inf, 1e300, 10.5])
+def test_a_step_size_outside_the_models_bound_is_refused_before_any_work(toy, dt):
     slave = new_slave(toy)
-    assert slave.do_step(0.0, 0.0) is False
-    assert any("step size = 0.0 s must be > 0" in m for m in logged(slave))
+    run_slave(slave, 2)
+    assert slave.do_step(0.02, dt) is False
+    assert any(f"step size = {dt!r} s is outside the accepted range (0, 10] s" in m
+               for m in logged(slave)), logged(slave)
+    model = toy.Spin()
+    run_model(model, 2)
+    np.testing.assert_array_equal(run_slave(slave, 3), run_model(model, 3))
+
+
+@pytest.mark.parametrize("time", [math.nan, math.inf])
+def test_a_non_finite_communication_point_is_refused(toy, time):
+    slave = new_slave(toy)
+    assert slave.do_step(time, 0.01) is False
+    assert any("must be finite" in m for m in logged(slave))
+
+
+def test_a_step_refused_after_the_model_advanced_leaves_no_trace(toy):
+    """The model moved its state, then gave a non-finite output: the state is put back."""
+    slave = new_slave(toy)
+    run_slave(slave, 4)
+    real_advance = slave._model.advance
+
+    def overflowing(t, dt, u):
+        real_advance(t, dt, u)  # the state moves on ...
+        return {"w": 1.0, "P": math.nan}  # ... and the step is refused
+
+    slave._model.advance = overflowing
+    assert slave.do_step(0.04, 0.01) is False
+    slave._model.advance = real_advance
+    model = toy.Spin()
+    run_model(model, 4)
+    np.testing.assert_array_equal(run_slave(slave, 3), run_model(model, 3))
+
+
+def test_an_unexpected_exception_is_an_error_never_fatal(toy):
+    """pythonfmu 0.7 turns a raised exception into fmi2Fatal; the adapter never raises."""
+    slave = new_slave(toy)
+    run_slave(slave, 2)
+    real_advance = slave._model.advance
+
+    def broken(t, dt, u):
+        real_advance(t, dt, u)
+        raise ZeroDivisionError("a bug")
+
+    slave._model.advance = broken
+    assert slave.do_step(0.02, 0.01) is False
+    assert any("do_step at t = 0.02 s failed (ZeroDivisionError: a bug)" in m
+               for m in logged(slave)), logged(slave)
+    slave._model.advance = real_advance
+    model = toy.Spin()
+    run_model(model, 2)
+    np.testing.assert_array_equal(run_slave(slave, 2), run_model(model, 2))
+
+
+def test_a_foreign_fmu_state_is_refused_and_the_instance_goes_on(toy):
+    slave = new_slave(toy)
+    run_slave(slave, 3)
+    slave._set_fmu_state({"values": [1, 2]})
+    assert any("FMU state refused" in m for m in logged(slave))
+    model = toy.Spin()
+    run_model(model, 3)
+    np.testing.assert_array_equal(run_slave(slave, 2), run_model(model, 2))
 
 
 def test_two_instances_share_no_state(toy):
@@ -441,6 +541,36 @@ def test_causality_variability_and_initial_follow_fmi2(toy_xml):
     assert by_name["inertia_kgm2"].get("variability") == "tunable"
     assert by_name["mode"].get("variability") == "fixed"
     assert by_name["mode"].find("Integer").get("max") == "2"
+
+
+def test_no_output_depends_directly_on_an_input(toy_xml):
+    """Outputs change only in doStep: dependencies="" (absent means every input)."""
+    variables = list(toy_xml.find("ModelVariables"))
+    index = {v.get("name"): str(i) for i, v in enumerate(variables, start=1)}
+    structure = toy_xml.find("ModelStructure")
+    outputs = {u.get("index"): u.get("dependencies") for u in structure.find("Outputs")}
+    assert outputs == {index["w"]: "", index["P"]: ""}
+    parameters = {index[n] for n in ("inertia_kgm2", "damping_Nms_rad", "mode")}
+    for unknown in structure.find("InitialUnknowns"):
+        assert set(unknown.get("dependencies").split()) == parameters
+
+
+@pytest.fixture(scope="session")
+def built_fmus_xml() -> dict[str, ElementTree.Element]:
+    """modelDescription.xml of the project's FMUs, as the build writes it."""
+    from fmu_build.build import FMU_SCRIPTS, SLAVE_DIR, _model_description
+
+    return {name: ElementTree.fromstring(_model_description(SLAVE_DIR / script, "test")[1])
+            for name, script in FMU_SCRIPTS.items() if name in ("Engine", "SteppedAT")}
+
+
+def test_a_discrete_port_is_declared_discrete(built_fmus_xml):
+    engine = {v.get("name"): v for v in built_fmus_xml["Engine"].iter("ScalarVariable")}
+    stepped = {v.get("name"): v for v in built_fmus_xml["SteppedAT"].iter("ScalarVariable")}
+    for var in (engine["lockup"], engine["fuel_cut"], stepped["gear"], stepped["lockup"],
+                stepped["shifting"]):
+        assert var.get("variability") == "discrete", var.get("name")
+    assert engine["tau_out"].get("variability") == "continuous"
 
 
 # ----------------------------------------------------------------------------- build
