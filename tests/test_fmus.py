@@ -427,8 +427,6 @@ res = fmpy.simulate_fmu(FMU, stop_time=STOP, output_interval=DT, input=table, ou
 import cvt_fmu
 print(json.dumps({"where": cvt_fmu.__file__,
                   "out": {o: res[o].tolist() for o in OUTPUTS}}), flush=True)
-import os
-os._exit(0)  # pythonfmu 0.7 can abort in exit-time clean-up (docs/fmus.md); results are out
 """
 
 
@@ -616,11 +614,15 @@ def test_out_of_range_friction_model_is_refused_with_its_range(fmu_dir, name):
     def logger(_env, _instance, status, _category, message):
         messages.append((status, message.decode()))
 
-    result = fmpy.simulate_fmu(str(path), stop_time=0.05, output_interval=0.01,
-                               start_values={"friction_model": 7}, logger=logger,
-                               debug_logging=True)
-    assert len(result) <= 2  # the first step was refused
-    assert any(s == 3 and "friction_model" in m and "7" in m for s, m in messages), messages
+    from fmpy.fmi1 import FMICallException
+
+    with pytest.raises(FMICallException) as info:  # refused at the set call
+        fmpy.simulate_fmu(str(path), stop_time=0.05, output_interval=0.01,
+                          start_values={"friction_model": 7}, logger=logger,
+                          debug_logging=True)
+    assert info.value.status == 3 and "fmi2SetInteger" in str(info.value)
+    assert any(s == 3 and "friction_model = 7" in m and "[1, 4]" in m
+               for s, m in messages), messages
 
 
 @pytest.mark.parametrize("name", ["BeltCVT", "ChainCVT"])
@@ -711,7 +713,6 @@ int main(int argc, char **argv) {
     fmi2Terminate(c);
     fmi2FreeInstance(c);
     fflush(stdout);
-    if (getenv("HOST_QUICK_EXIT")) _exit(0);  /* skip the FMU binary's static destructors */
     return 0;
 }
 """
@@ -760,17 +761,22 @@ def test_c_host_without_libpython_is_told_at_instantiation(fmu_dir, c_host, tmp_
     assert "undefined symbol: _Py" in proc.stderr
 
 
-def test_c_host_that_loads_libpython_first_runs_the_fmu(fmu_dir, c_host, tmp_path):
-    """What docs/fmus.md tells a C or Simulink host to do, done by a C program."""
+@pytest.mark.parametrize("owner", ["pythonfmu", "host"])
+def test_c_host_that_loads_libpython_first_runs_the_fmu(fmu_dir, c_host, tmp_path, owner):
+    """What docs/fmus.md tells a C or Simulink host to do, done by a C program; with the
+    interpreter created by pythonfmu's wrapper, or by the host itself. Each run ends with
+    exit status 0 (before the front binary, 5 of 5 aborted in exit's clean-up)."""
     env = {"LD_PRELOAD": str(libpython()), "PYTHONHOME": sys.base_prefix,
-           "PYTHONPATH": sysconfig.get_paths()["purelib"],
-           # pythonfmu 0.7 with numpy aborts in its exit-time clean-up (after the results):
-           # the host leaves with _exit once it has freed the instance (docs/fmus.md)
-           "HOST_QUICK_EXIT": "1"}
-    proc = run_c_host(c_host, fmu_path(fmu_dir, "Vehicle"), tmp_path, env)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    got = [float(x) for x in proc.stdout.split()]
+           "PYTHONPATH": sysconfig.get_paths()["purelib"]}
+    if owner == "host":
+        env["HOST_LIBPYTHON"] = str(libpython())
     sc = Scenario({"tau_in": lambda t: 100.0, "brake": lambda t: 0.0, "grade": lambda t: 0.0},
                   steps=20)
     _, rows = reference("Vehicle", sc)
-    np.testing.assert_allclose(got, [r["v"] for r in rows], rtol=1e-9, atol=1e-12)
+    for run in range(5):
+        folder = tmp_path / f"run{run}"
+        folder.mkdir()
+        proc = run_c_host(c_host, fmu_path(fmu_dir, "Vehicle"), folder, env)
+        assert proc.returncode == 0, f"run {run}: " + proc.stdout + proc.stderr
+        got = [float(x) for x in proc.stdout.split()]
+        np.testing.assert_allclose(got, [r["v"] for r in rows], rtol=1e-9, atol=1e-12)

@@ -91,9 +91,18 @@ def built(tmp_path_factory) -> dict[str, Path]:
 #: FMPy's native logger proxy keeps one Python logger per process: every logger made
 #: here writes to this one dict, routed by the instance name the FMU passes back
 LOGS: dict[str, list[tuple[int, str]]] = {}
+#: ... and that logger must outlive every instance of the process, FMPy's own
+#: (simulate_fmu's default callbacks go through the same proxy): made once, kept
+_CALLBACKS = []
 
 
 def _callbacks():
+    if not _CALLBACKS:
+        _CALLBACKS.append(_make_callbacks())
+    return _CALLBACKS[0]
+
+
+def _make_callbacks():
     from fmpy import calloc, free
     from fmpy.fmi2 import (
         fmi2CallbackAllocateMemoryTYPE,
@@ -239,40 +248,41 @@ def test_bad_input_is_discarded_with_one_message_naming_it(open_instance, name, 
                          ids=[f"{n}.{p}" for n, p, _ in BAD_PARAMETERS])
 def test_out_of_range_tunable_parameter_is_refused_naming_it(open_instance, name, parameter,
                                                             bad):
+    """Refused at the set call (fmi2Error), nothing kept: the next step is the same as
+    without the call."""
     from fmpy.fmi1 import FMICallException
-    from fmpy.fmi2 import fmi2Discard, fmi2Error
+    from fmpy.fmi2 import fmi2Error
 
     inst = open_instance(name)
+    twin = open_instance(name)
     good = GOOD_INPUTS[name]
     inst.step(0.0, 0.01, good)
-    start = inst.var[parameter].start
-    inst.set(parameter, bad)
+    twin.step(0.0, 0.01, good)
     logged = len(inst.log)
     with pytest.raises(FMICallException) as info:
-        inst.step(0.01, 0.01, good)
-    assert info.value.status == fmi2Discard
+        inst.set(parameter, bad)
+    assert info.value.status == fmi2Error
     messages = inst.log[logged:]
     assert len(messages) == 1, messages
     status, text = messages[0]
     assert status == fmi2Error
     assert parameter in text and f"{bad:g}" in text and "range" in text, text
-    inst.set(parameter, float(start))  # put back: the instance steps on
-    assert all(math.isfinite(x) for x in inst.step(0.01, 0.01, good))
+    assert inst.step(0.01, 0.01, good) == twin.step(0.01, 0.01, good)
     inst.close()
+    twin.close()
 
 
 def test_a_map_of_the_other_kind_is_refused_and_a_rig_map_is_taken(open_instance):
     from fmpy.fmi1 import FMICallException
-    from fmpy.fmi2 import fmi2Discard, fmi2Error
+    from fmpy.fmi2 import fmi2Error
 
     inst = open_instance("BeltCVT")
     good = GOOD_INPUTS["BeltCVT"]
     inst.step(0.0, 0.01, good)
-    inst.set("map_name", "table_5_1_chain")  # the chain rig's map on a belt
     logged = len(inst.log)
-    with pytest.raises(FMICallException) as info:
-        inst.step(0.01, 0.01, good)
-    assert info.value.status == fmi2Discard
+    with pytest.raises(FMICallException) as info:  # refused at the set call
+        inst.set("map_name", "table_5_1_chain")  # the chain rig's map on a belt
+    assert info.value.status == fmi2Error
     messages = inst.log[logged:]
     assert len(messages) == 1, messages
     status, text = messages[0]
@@ -280,6 +290,86 @@ def test_a_map_of_the_other_kind_is_refused_and_a_rig_map_is_taken(open_instance
     assert "map_name" in text and "table_5_1_chain" in text and "table_5_4_belt" in text, text
     inst.set("map_name", "table_5_4_belt")  # a belt map of another preset is taken
     assert all(math.isfinite(x) for x in inst.step(0.01, 0.01, good))
+    inst.close()
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_a_refused_step_size_leaves_the_fmu_as_it_was(open_instance, name):
+    """inf was fmi2Fatal (Vehicle, Engine, SteppedAT), 1e300 s hung them, and the others
+    advanced to NaN and then refused every later step: now each is refused before any
+    work and the next good step is the one a twin that never saw it takes."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Discard, fmi2Error
+
+    inst, twin = open_instance(name), open_instance(name)
+    good = GOOD_INPUTS[name]
+    for k in range(3):
+        assert inst.step(k * 0.01, 0.01, good) == twin.step(k * 0.01, 0.01, good)
+    for bad in (math.inf, 1e300, math.nan, -0.01, 0.0, 11.0):
+        logged = len(inst.log)
+        with pytest.raises(FMICallException) as info:
+            inst.fmu.doStep(0.03, bad)
+        assert info.value.status == fmi2Discard
+        assert [m for s, m in inst.log[logged:] if s == fmi2Error] == [
+            f"{name}: communication step size = {bad!r} s is outside the accepted range "
+            "(0, 10] s"]
+    assert inst.step(0.03, 0.01, good) == twin.step(0.03, 0.01, good)
+    inst.close()
+    twin.close()
+
+
+@pytest.mark.parametrize("name", ["BeltCVT", "ChainCVT"])
+def test_a_fixed_parameter_is_refused_at_the_set_call(open_instance, name):
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Error
+
+    inst, twin = open_instance(name), open_instance(name)
+    good = GOOD_INPUTS[name]
+    inst.step(0.0, 0.01, good)
+    twin.step(0.0, 0.01, good)
+    with pytest.raises(FMICallException) as info:
+        inst.set("fidelity", 1)
+    assert info.value.status == fmi2Error
+    assert "parameter fidelity is fixed after initialisation" in inst.log[-1][1]
+    assert inst.fmu.getInteger([inst.var["fidelity"].valueReference]) == [0]
+    assert inst.step(0.01, 0.01, good) == twin.step(0.01, 0.01, good)
+    inst.close()
+    twin.close()
+
+
+@pytest.mark.parametrize("blob", [b"garbage", b"\xff\xfe{}", b'{"values": 1}', b"{]"])
+def test_garbage_state_is_an_error_and_the_instance_goes_on(open_instance, blob):
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Error
+
+    inst, twin = open_instance("Vehicle"), open_instance("Vehicle")
+    good = GOOD_INPUTS["Vehicle"]
+    inst.step(0.0, 0.01, good)
+    twin.step(0.0, 0.01, good)
+    with pytest.raises(FMICallException) as info:
+        inst.fmu.setFMUstate(inst.fmu.deSerializeFMUstate(blob))
+    assert info.value.status == fmi2Error
+    assert inst.log[-1][0] == fmi2Error and "state" in inst.log[-1][1]
+    assert inst.step(0.01, 0.01, good) == twin.step(0.01, 0.01, good)
+    inst.close()
+    twin.close()
+
+
+def test_a_string_that_is_not_utf8_is_an_error_not_fatal(open_instance):
+    import ctypes
+
+    from fmpy.fmi2 import fmi2Error
+
+    inst = open_instance("Engine")
+    var = inst.var["launch_device"]
+    set_string = inst.fmu.dll.fmi2SetString  # the raw function: FMPy would encode a str
+    set_string.restype = ctypes.c_int
+    status = set_string(inst.fmu.component, (ctypes.c_uint * 1)(var.valueReference), 1,
+                        (ctypes.c_char_p * 1)(b"torque\xff converter"))
+    assert status == fmi2Error
+    assert "not UTF-8" in inst.log[-1][1]
+    assert inst.fmu.getString([var.valueReference]) == [var.start.encode()]
+    assert all(math.isfinite(x) for x in inst.step(0.0, 0.01, GOOD_INPUTS["Engine"]))
     inst.close()
 
 
@@ -387,8 +477,6 @@ except FMICallException:
 say("restored")
 inst.fmu.freeInstance()
 print("freed", flush=True)
-import os
-os._exit(0)  # pythonfmu 0.7 can abort in exit-time clean-up (docs/fmus.md)
 """
 
 
@@ -500,8 +588,6 @@ for name, path in __FMUS__.items():
     out[name] = inst.run(100).tobytes().hex()
     inst.close()
 print(json.dumps(out), flush=True)
-import os
-os._exit(0)  # pythonfmu 0.7 can abort in exit-time clean-up (docs/fmus.md)
 """
 
 
