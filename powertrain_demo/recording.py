@@ -13,7 +13,9 @@ cycle's 1 Hz trace) so that the file stays well under
 50 MB. A run that stopped early is written as well, marked partial in its recording
 name, in a ``run/status`` text log entry and in the ``run`` text document.
 
-The file is saved to a temporary name and renamed when complete (never half a file).
+The file is saved to a temporary name and renamed when complete (never half a file);
+a command writing it with other outputs stages it with them and renames them together
+(``cvt_fmu.commands.safeguards.StagedOutputs``).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cvt_fmu.commands.safeguards import StagedOutputs
 from cvt_fmu.results import SimulationResult
 
 from .results import FUEL_DENSITY_KG_PER_L
@@ -66,6 +69,7 @@ def write_recording(
     partial: bool = False,
     record_step_s: float = 0.1,
     summary_text: str = "",
+    staged: StagedOutputs | None = None,
 ) -> RecordingInfo:
     """Write ``result`` as a Rerun ``.rrd`` file (atomically: temporary name, then rename).
 
@@ -85,12 +89,34 @@ def write_recording(
         Approximate spacing of the recorded samples [s] (decimation, see module doc).
     summary_text
         Markdown shown in the ``run`` document view (the end-of-run table).
+    staged
+        Stage the file there and leave the rename to the caller's ``commit()`` (with
+        its other outputs); by default it is renamed into place at once.
     """
-    import rerun as rr
-
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.partial-write")
+    if staged is None:
+        with StagedOutputs() as own:
+            info = write_recording(path, result, title=title, status=status, partial=partial,
+                                   record_step_s=record_step_s, summary_text=summary_text,
+                                   staged=own)
+            own.commit()
+        return info
+    tmp = staged.stage(path)
+    try:
+        samples, stride = _save(tmp, result, title=title, status=status, partial=partial,
+                                record_step_s=record_step_s, summary_text=summary_text)
+    except (OSError, RuntimeError) as exc:  # Rerun reports a failed write as RuntimeError
+        raise staged.write_error(path, exc) from None
+    n_signals = sum(1 for v in result.signals.values() if v.ndim == 1)
+    return RecordingInfo(path, samples, stride, n_signals, tmp.stat().st_size, partial)
+
+
+def _save(tmp: Path, result: SimulationResult, *, title: str, status: str, partial: bool,
+          record_step_s: float, summary_text: str) -> tuple[int, int]:
+    """Write the recording into ``tmp``; (samples kept, decimation stride)."""
+    import rerun as rr
+
     stride = decimation_stride(result.time_s, record_step_s)
     keep = slice(None, None, stride)
     time_s = result.time_s[keep]
@@ -112,10 +138,7 @@ def write_recording(
         rec.flush()
     finally:
         rec.disconnect()
-    tmp.replace(path)
-    n_signals = sum(1 for v in result.signals.values() if v.ndim == 1)
-    return RecordingInfo(path, int(time_s.size), stride, n_signals, path.stat().st_size,
-                         partial)
+    return int(time_s.size), stride
 
 
 def _send_derived(rec, result: SimulationResult, keep: slice, times) -> None:

@@ -18,12 +18,12 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from cvt_fmu.commands.safeguards import fsync_file, new_file_beside
 from cvt_fmu.results import SimulationResult
 
 __all__ = [
@@ -31,6 +31,7 @@ __all__ = [
     "CO2_PER_FUEL_KG",
     "RunSummary",
     "summarize",
+    "json_bytes",
     "write_json_atomic",
     "summary_table",
     "epa_unadjusted_mpg",
@@ -184,33 +185,34 @@ def _ratio(num: float, den: float) -> float:
     return float(num / den) if den > 0 else math.nan
 
 
+def json_bytes(data: dict) -> bytes:
+    """The text ``--json`` writes: indented JSON, one trailing newline, UTF-8."""
+    return (json.dumps(data, indent=2, sort_keys=False) + "\n").encode("utf-8")
+
+
 def write_json_atomic(path: str | Path, data: dict) -> Path:
     """Write ``data`` as JSON next to ``path``, then rename it over ``path``.
 
     A reader (or a Ctrl-C) sees either the previous complete file or the new one,
     never half a file: the rename is atomic on one file system.
     """
-    path = Path(path)
-    text = json.dumps(data, indent=2, sort_keys=False) + "\n"
-    return replace_atomically(path, text.encode("utf-8"))
+    return replace_atomically(Path(path), json_bytes(data))
 
 
 def replace_atomically(path: Path, payload: bytes) -> Path:
-    """Write ``payload`` to a temporary file in ``path``'s folder, fsync, rename."""
+    """Write ``payload`` to a temporary file in ``path``'s folder, fsync, rename.
+
+    One file: one rename is atomic. Several outputs that belong together go through
+    ``cvt_fmu.commands.safeguards.StagedOutputs`` (renamed all or none).
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    tmp = new_file_beside(path)
     try:
-        # mkstemp makes the file private (0600); a result file gets the usual mode
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(fd, 0o666 & ~umask)
-        with os.fdopen(fd, "wb") as stream:
-            stream.write(payload)
-            stream.flush()
-            os.fsync(stream.fileno())
+        tmp.write_bytes(payload)
+        fsync_file(tmp)
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
     return path
 
