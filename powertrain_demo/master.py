@@ -11,15 +11,24 @@ controller-variator loop go unstable at 10 ms on US06; see docs/demo.md). The
 connections copy outputs to inputs through one value vector with index lists computed
 once. The only values not produced by an FMU are the cycle's ``v_ref`` and ``grade``.
 
-A refused step, an FMI error or a non-finite output stops the run with the FMU's name,
-the time and the FMU's last log line (captured through the logger callback); Ctrl-C
-stops it too. Either way the samples up to that time come back, marked incomplete, and
-every instance is terminated and freed (try/finally).
+Before any FMU is instantiated, every start value is checked against its FMU's
+modelDescription.xml: the variable exists with causality ``parameter`` (an input is fed
+by a connection, never set by ``--param``), the value has its type, lies within its
+declared ``min``/``max`` and, for an Enumeration, is one of its items; and the samples
+of the run must fit in memory. An FMU that refuses its start values while initialising
+or at its first step (a range only its model knows: ``mass_kg = 1e300``) raises
+CosimulationError: such a run has produced nothing, and nothing is returned to write.
+
+A refused step later on, an FMI error or a non-finite output stops the run with the
+FMU's name, the time and the FMU's last log line (captured through the logger
+callback); Ctrl-C stops it too. Either way the samples up to that time come back,
+marked incomplete, and every instance is terminated and freed (try/finally).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import time
 from collections import deque
@@ -31,7 +40,8 @@ from typing import Literal
 
 import numpy as np
 
-from cvt_fmu.errors import CosimulationError, InputError
+from cvt_fmu.commands.safeguards import SignalFlag
+from cvt_fmu.errors import CosimulationError, InputError, check_range
 from cvt_fmu.results import SimulationResult
 
 from .cycles import DriveCycle
@@ -131,12 +141,13 @@ def co_simulate(
     instances = [_describe(name, Path(fmu_paths[name])) for name in layout.components]
     names = _wire(layout, instances)
     starts = _start_values(layout, instances, parameters or {})
+    _check_memory(cycle, step_s, n_steps + 1, len(names))
     history = np.full((n_steps + 1, len(names)), np.nan)
     t0 = float(cycle.time_s[0])
     sources = _source_signals(layout, cycle, t0 + step_s * np.arange(n_steps + 1))
     wall0 = time.perf_counter()
     k, reason, error = 0, "completed", ""
-    stop = _StopRequest()
+    stop = SignalFlag()  # see its docstring: why Ctrl-C only sets a flag here
     try:
         stop.install()
         callbacks = _callbacks(instances)  # kept alive until the instances are freed
@@ -156,7 +167,7 @@ def co_simulate(
         if stop.signal_number:
             reason, error = "interrupted", f"interrupted ({stop.name})"
     except CosimulationError as exc:
-        if k == 0:
+        if k <= 1:  # refused while initialising or at the first step: nothing was run
             raise
         reason, error, k = "fmu_error", str(exc), k - 1
     except KeyboardInterrupt:
@@ -171,46 +182,6 @@ def co_simulate(
         result=_result(history[: k + 1], t0 + step_s * np.arange(k + 1), names, instances),
         stop_reason=reason, error=error, wall_s=wall_s, signal_number=stop.signal_number,
     )
-
-
-class _StopRequest:
-    """SIGINT and SIGTERM only set a flag that the loop reads between steps.
-
-    Why: the FMUs' Python code runs in this interpreter, so a KeyboardInterrupt raised
-    wherever the signal lands usually fires inside an FMU's callback, where pythonfmu
-    turns it into an FMU error or loses it. Handled here, the run stops cleanly at a
-    step boundary and every instance is freed. Outside the main thread (a Dask worker)
-    signals cannot be handled and nothing is installed.
-    """
-
-    def __init__(self) -> None:
-        self.signal_number = 0
-        self._previous: dict[int, object] = {}
-
-    @property
-    def name(self) -> str:
-        import signal
-
-        return signal.Signals(self.signal_number).name if self.signal_number else ""
-
-    def _handle(self, signum, _frame) -> None:
-        self.signal_number = signum
-
-    def install(self) -> None:
-        import signal
-        import threading
-
-        if threading.current_thread() is not threading.main_thread():
-            return
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            self._previous[signum] = signal.signal(signum, self._handle)
-
-    def uninstall(self) -> None:
-        import signal
-
-        for signum, handler in self._previous.items():
-            signal.signal(signum, handler)
-        self._previous.clear()
 
 
 def _step(instances: list[FmuInstance], prev: np.ndarray, row: np.ndarray, t_s: float,
@@ -286,12 +257,26 @@ def _raise_non_finite(instances, values, t_s):
             )
 
 
-def _describe(name: str, path: Path) -> FmuInstance:
+def read_model(name: str, path: Path, *, validate: bool = True):
+    """FMPy's model description of ``path``, or CosimulationError naming the file.
+
+    A missing file, a file that is not a zip (``BadZipFile``), a zip without a valid
+    modelDescription.xml: one line naming the component and the file, not a traceback.
+    """
     from fmpy import read_model_description
 
     if not path.is_file():
         raise CosimulationError(f"{name}: FMU file {str(path)!r} does not exist")
-    md = read_model_description(str(path), validate=True)
+    try:
+        return read_model_description(str(path), validate=validate)
+    except Exception as exc:  # noqa: BLE001 - zipfile, lxml and FMPy raise what they like
+        detail = " ".join(str(exc).split()) or type(exc).__name__
+        raise CosimulationError(f"{name}: {str(path)!r} is not a readable FMU "
+                                f"({type(exc).__name__}: {detail})") from None
+
+
+def _describe(name: str, path: Path) -> FmuInstance:
+    md = read_model(name, path)
     if md.coSimulation is None or md.fmiVersion != "2.0":
         raise CosimulationError(f"{name}: {path.name} is not an FMI 2.0 co-simulation FMU")
     return FmuInstance(name=name, path=path, model_description=md)
@@ -349,13 +334,81 @@ def _start_values(layout, instances, overrides) -> dict[str, list[tuple[object, 
         variables = _variables(inst)
         for name, text in texts.items():
             var = variables.get(name)
-            if var is None or var.causality not in ("parameter", "input"):
+            label = f"{inst.name}.{name}"
+            if var is not None and var.causality != "parameter":
+                article = "an" if var.causality[0] in "aeiou" else "a"
+                raise InputError(f"{label} is {article} {var.causality} of {inst.path.name}, not a "
+                                 f"parameter: start values (--param) are set only on "
+                                 f"variables with causality 'parameter'")
+            if var is None:
                 valid = ", ".join(v.name for v in variables.values()
                                   if v.causality == "parameter")
-                raise InputError(f"{inst.name}.{name} is not a parameter of {inst.path.name}; "
+                raise InputError(f"{label} is not a parameter of {inst.path.name}; "
                                  f"valid: {valid}")
-            starts[inst.name].append((var, _typed(var, text, f"{inst.name}.{name}")))
+            value = _typed(var, text, label)
+            _check_declared_range(var, value, label, inst.path.name)
+            starts[inst.name].append((var, value))
     return starts
+
+
+def _check_declared_range(var, value, label: str, fmu: str) -> None:
+    """Refuse a value outside the variable's declared ``min``/``max`` or Enumeration items.
+
+    The variable's own bounds win over its declared type's (FMI 2.0, 2.2.7). A String
+    declares no set of values in FMI 2.0: an FMU refusing one refuses it while
+    initialising, which stops the run before anything is written.
+    """
+    declared = getattr(var, "declaredType", None)
+    if var.type == "Enumeration" and declared is not None and declared.items:
+        values = {int(item.value): item.name for item in declared.items}
+        if value not in values:
+            raise InputError(f"{label} = {value!r} is not an item of its Enumeration in "
+                             f"{fmu}; valid: "
+                             + ", ".join(f"{v} ({n})" for v, n in sorted(values.items())))
+        return
+    if var.type not in ("Real", "Integer"):
+        return
+    low = var.min if var.min is not None else getattr(declared, "min", None)
+    high = var.max if var.max is not None else getattr(declared, "max", None)
+    if low is None and high is None:
+        return
+    unit = var.unit or getattr(declared, "unit", None) or ""
+    try:
+        check_range(label, value, low=-math.inf if low is None else float(low),
+                    high=math.inf if high is None else float(high),
+                    unit="" if unit == "1" else unit, error=InputError)
+    except InputError as exc:
+        raise InputError(f"{exc} (declared by {fmu})") from None
+
+
+def _check_memory(cycle: DriveCycle, step_s: float, rows: int, columns: int) -> None:
+    """Refuse a run whose samples (rows x columns doubles) need over half the memory left.
+
+    Why half: the summary, the JSON and the recording take copies of some columns.
+    """
+    need = 8.0 * rows * columns
+    available = _available_memory_bytes()
+    if available is not None and need > 0.5 * available:
+        raise InputError(
+            f"cycle {cycle.name!r} ({cycle.duration_s:g} s) at step {step_s:g} s is "
+            f"{rows - 1} steps of {columns} signals, {need / 1e9:.3g} GB of samples: more "
+            f"than half the {available / 1e9:.3g} GB of memory available; shorten it "
+            f"(--stop) or lengthen the step (--step)")
+
+
+def _available_memory_bytes() -> float | None:
+    """MemAvailable from /proc/meminfo (Linux), else free physical pages, else None."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as stream:
+            for line in stream:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
 
 
 def _typed(var, text: str, label: str):

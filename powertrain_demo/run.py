@@ -18,7 +18,7 @@ from cvt_fmu.errors import InputError
 
 from .cycles import DriveCycle, load_cycle
 from .layout import Layout, layout_for, parse_param_override
-from .master import CosimOutcome, co_simulate
+from .master import CosimOutcome, co_simulate, read_model
 from .results import RunSummary, summarize
 
 __all__ = ["VEHICLE_PRESETS", "RunOptions", "PreparedRun", "prepare", "run_cycle"]
@@ -103,15 +103,14 @@ def mirrored_variator_values(prepared: PreparedRun,
     """
     if "controller" not in prepared.layout.components or "cvt" not in fmu_paths:
         return {}
-    from fmpy import read_model_description
 
-    def parameters(path):
-        md = read_model_description(str(path), validate=False)
+    def parameters(name):
+        md = read_model(name, Path(fmu_paths[name]), validate=False)
         return {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
 
-    cvt = parameters(fmu_paths["cvt"])
+    cvt = parameters("cvt")
     cvt.update({n: v for (c, n), v in prepared.start_values.items() if c == "cvt"})
-    controller = parameters(fmu_paths["controller"])
+    controller = parameters("controller")
     return {("controller", f"variator.{name}"): str(value) for name, value in cvt.items()
             if f"variator.{name}" in controller and value is not None}
 
