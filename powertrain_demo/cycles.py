@@ -35,6 +35,11 @@ GRADE_COLUMN = "cycGrade"
 
 #: fastest speed a trace may ask for [m/s] (US06 peaks at 35.9 m/s); guards against km/h files
 MAX_SPEED_M_S = 70.0
+#: longest cycle accepted [s] (11.6 days; the regulatory cycles last 596-1800 s): a time
+#: column in ms or a typo (1e8) would otherwise ask for terabytes of samples
+MAX_DURATION_S = 1e6
+#: time stamps lie within +-MAX_TIME_S [s], where a 0.1 ms step is still resolved
+MAX_TIME_S = 1e6
 
 
 @dataclass(frozen=True)
@@ -77,18 +82,24 @@ class DriveCycle:
         return np.interp(t_s, self.time_s, self.grade)
 
     def segment(self, stop_s: float) -> DriveCycle:
-        """The first ``stop_s`` seconds of the trace (for short tests)."""
-        if not self.time_s[0] < stop_s:
+        """The first ``stop_s`` seconds of the trace (the CLI's ``--stop``).
+
+        The segment ends exactly at ``stop_s``: where that falls between two samples,
+        the interpolated sample there is the last one (a sparse cycle, 0 and 100 s,
+        cut at 3 s runs 3 s).
+        """
+        t0, t_end = float(self.time_s[0]), float(self.time_s[-1])
+        if not (math.isfinite(stop_s) and t0 < stop_s <= t_end):
             raise InputError(
-                f"segment stop = {stop_s!r} s is outside the accepted range "
-                f"({self.time_s[0]:g}, {self.time_s[-1]:g}] s of cycle {self.name!r}"
+                f"segment stop (--stop) = {stop_s!r} s is outside the accepted range "
+                f"({t0:g}, {t_end:g}] s of cycle {self.name!r}"
             )
-        keep = self.time_s <= stop_s
+        keep = self.time_s < stop_s
         return DriveCycle(
             name=f"{self.name}[0:{stop_s:g}s]",
-            time_s=self.time_s[keep],
-            speed_m_s=self.speed_m_s[keep],
-            grade=self.grade[keep],
+            time_s=np.append(self.time_s[keep], stop_s),
+            speed_m_s=np.append(self.speed_m_s[keep], self.v_ref(stop_s)),
+            grade=np.append(self.grade[keep], self.grade_at(stop_s)),
         )
 
 
@@ -159,6 +170,19 @@ def _column(rows: list[dict], column: str, source: str) -> np.ndarray:
 
 
 def _check_trace(time_s: np.ndarray, speed: np.ndarray, grade: np.ndarray, source: str) -> None:
+    duration = float(time_s[-1] - time_s[0])
+    if not duration <= MAX_DURATION_S:
+        raise InputError(
+            f"cycle {source}: {TIME_COLUMN} spans {duration:g} s ({time_s[0]:g} to "
+            f"{time_s[-1]:g} s), longer than the accepted maximum of {MAX_DURATION_S:g} s"
+        )
+    far = np.abs(time_s) > MAX_TIME_S
+    if np.any(far):
+        i = int(np.argmax(far))
+        raise InputError(
+            f"cycle {source}: {TIME_COLUMN} = {time_s[i]:g} s on data row {i + 1} is outside "
+            f"the accepted range [{-MAX_TIME_S:g}, {MAX_TIME_S:g}] s"
+        )
     steps = np.diff(time_s)
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0)) + 1

@@ -61,7 +61,11 @@ class PreparedRun:
 
 
 def prepare(options: RunOptions) -> PreparedRun:
-    """Check the options and read the cycle; raise InputError naming the bad option."""
+    """Check the options and read the cycle; raise InputError naming the bad option.
+
+    ``stop_s`` must lie within the cycle (finite, after its start, at most its end);
+    the run then ends at ``stop_s`` even between two samples of the trace.
+    """
     cycle = load_cycle(options.cycle)
     if options.stop_s is not None:
         cycle = cycle.segment(options.stop_s)
@@ -71,6 +75,9 @@ def prepare(options: RunOptions) -> PreparedRun:
     if not (math.isfinite(options.step_s) and 1e-4 <= options.step_s <= 0.1):
         raise InputError(f"step = {options.step_s!r} s is outside the accepted range "
                          f"[0.0001, 0.1] s")
+    if cycle.duration_s < options.step_s:
+        raise InputError(f"cycle {cycle.name!r} lasts {cycle.duration_s:g} s, less than one "
+                         f"communication step ({options.step_s:g} s): nothing to run")
     starts = _vehicle_start_values(options.vehicle)
     if options.cvt != "stepped":
         starts[("cvt", "fidelity")] = str(options.fidelity)
