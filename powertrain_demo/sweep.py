@@ -20,6 +20,7 @@ import itertools
 import sys
 from pathlib import Path
 
+from cvt_fmu.commands.safeguards import error_line
 from cvt_fmu.errors import CvtFmuError, InputError
 
 from .run import RunOptions
@@ -101,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return run(args)
     except CvtFmuError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(error_line(PROG, exc), file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted; sweep.csv not written", file=sys.stderr)
@@ -109,13 +110,13 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    from cvt_fmu.commands.safeguards import output_folder
+
     from .cli import options_from_args
     from .fmus import default_fmu_dir, ensure_fmus
     from .run import prepare
 
-    out_dir = Path(args.out)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out {args.out!r} is a file, not a folder")
+    out_dir = output_folder(args.out, "--out")
     grid = parse_grid(args.grid)
     runs = combinations(options_from_args(args), grid)
     prepared = [prepare(options) for _, options in runs]  # every combination checked first
