@@ -3,7 +3,9 @@
 Each command module defines ``register(subparsers)``, which adds its parser and sets
 ``func`` to a function ``run(args) -> int``. Heavy imports happen inside ``run`` so that
 ``cvt-fmu --help`` stays fast. Errors the project raises on purpose (bad parameters,
-bad inputs) print as one line on stderr and exit with code 2.
+bad inputs) print as one line on stderr and exit with code 2; output paths are checked
+before the work (``commands.safeguards``). Ctrl-C or SIGTERM exits with 130 or 143 and
+leaves no temporary file.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import importlib
 import sys
 
 from . import __version__
+from .commands.safeguards import error_line, interrupts_raise, signal_name
 from .errors import CvtFmuError
 
 #: command modules under cvt_fmu.commands, in the order ``--help`` lists them
@@ -38,16 +41,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    command = "cvt-fmu"
     try:
-        return int(args.func(args) or 0)
-    except CvtFmuError as exc:
-        print(f"cvt-fmu {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"cvt-fmu {args.command}: interrupted", file=sys.stderr)
-        return 130
+        with interrupts_raise():  # SIGTERM too: a command's temporary files are removed
+            args = build_parser().parse_args(argv)
+            command = f"cvt-fmu {args.command}"
+            try:
+                return int(args.func(args) or 0)
+            except CvtFmuError as exc:
+                print(error_line(command, exc), file=sys.stderr)
+                return 2
+    except KeyboardInterrupt as exc:
+        number, name = signal_name(exc)
+        print(f"{command}: interrupted ({name})", file=sys.stderr)
+        return 128 + number
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 
 def register(subparsers) -> None:
@@ -42,7 +43,13 @@ def run(args) -> int:
 
     from ..belt import run_belt_pass, solve_inlet_forces
     from ..belt_params import APPENDIX_A_INPUT_DATA, DESIGN_VARIABLES_M
+    from ..errors import InputError, check_range
+    from .safeguards import output_folder
 
+    check_range("--time-budget", args.time_budget, low=0.0, low_inclusive=False,
+                high=math.inf, high_inclusive=False, unit="s", error=InputError)
+    if args.plots:
+        output_folder(args.plots, "--plots")
     params = dataclasses.replace(APPENDIX_A_INPUT_DATA, deformation=args.deformation,
                                  unilateral_forces=args.unilateral)
     inlet, solve_info = DESIGN_VARIABLES_M, None

@@ -37,6 +37,9 @@ def run(args: argparse.Namespace) -> int:
 
     from fmu_build.build import build_fmus
 
+    from .safeguards import output_folder
+
+    output_folder(args.out, "--out")
     start = time.perf_counter()
     paths = build_fmus(args.out, args.names)
     elapsed = time.perf_counter() - start

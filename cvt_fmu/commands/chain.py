@@ -52,9 +52,13 @@ def run(args) -> int:
 
     from ..chain import CASE_LOAD_TORQUE_NM, chain_case, simulate_chain
     from ..errors import ParameterError
+    from .safeguards import StagedOutputs, output_file, output_folder
 
     if not args.duration > 0:
         raise ParameterError(f"--duration = {args.duration!r} s must be > 0")
+    rrd_path = output_file(args.rrd, "--rrd")
+    if args.plots:
+        output_folder(args.plots, "--plots")
     params = chain_case(args.case, args.clearance)
     load = CASE_LOAD_TORQUE_NM[args.case]
     with tqdm(total=round(args.duration, 6), unit="s", file=sys.stderr, leave=False,
@@ -97,8 +101,14 @@ def run(args) -> int:
         files = write_figures({f"case {args.case}, Clearance-{args.clearance}": result},
                               args.plots)
         summary["figures"] = [str(f) for f in files]
-    if args.rrd:
-        write_rrd(result, args.rrd, name=f"case {args.case}")
+    if rrd_path is not None:
+        with StagedOutputs() as staged:  # a previous recording stays until this one is whole
+            tmp = staged.stage(rrd_path)
+            try:
+                write_rrd(result, str(tmp), name=f"case {args.case}")
+            except RuntimeError as exc:  # Rerun's failed write
+                raise staged.write_error(rrd_path, exc) from None
+            staged.commit()
         summary["rrd"] = args.rrd
     if args.json:
         print(json.dumps(summary))

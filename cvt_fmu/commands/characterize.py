@@ -63,7 +63,9 @@ def run(args) -> int:
     from .. import characterize as ch
     from ..errors import ParameterError
     from ..variator import preset
+    from .safeguards import output_file
 
+    output_file(args.out, "--out")
     params = preset(args.preset) if args.preset else ch.SHIPPED_MAPS[args.kind].preset
     if params.kind != args.kind:
         raise ParameterError(f"--preset {args.preset} is a {params.kind}, not a {args.kind}")

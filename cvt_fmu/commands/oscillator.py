@@ -49,7 +49,10 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from .. import oscillator as osc
+    from .safeguards import output_folder
 
+    if args.plots:
+        output_folder(args.plots, "--plots")
     p = _parameters(args)
     eigs = osc.eigenvalues(p)
     modes = osc.classify_modes(eigs)
