@@ -15,6 +15,11 @@ from pathlib import Path
 
 __all__ = ["FMU_NAMES", "build_fmus"]
 
+if (Path(__file__).resolve().parents[1] / "build_id.txt").is_file():  # in an FMU's resources:
+    from .kernel_cache import install as _install_kernel_cache  # its numba kernels ship in it
+
+    _install_kernel_cache(Path(__file__).resolve().parents[1])
+
 #: the FMUs ``cvt-fmu build`` writes, in this order (same as fmu_build.build.FMU_NAMES)
 FMU_NAMES: tuple[str, ...] = (
     "BeltCVT",

@@ -4,6 +4,7 @@
 model when ``cvt_fmu.variator`` offers it as a stepper (see docs/fmus.md).
 """
 
+import fmu_build  # noqa: F401 - first: installs the FMU's numba cache before the kernels load
 from cvt_fmu.variator import COMPACT_CAR_PUSH_BELT, BeltVariator
 from fmu_build.adapter import ModelAdapter, detailed_variator
 

@@ -1,5 +1,6 @@
 """CVTController.fmu: :class:`cvt_fmu.controller.CVTController` (ratio and clamping)."""
 
+import fmu_build  # noqa: F401 - first: installs the FMU's numba cache before the kernels load
 from cvt_fmu.controller import COMPACT_CAR_CONTROLLER, CVTController
 from fmu_build.adapter import ModelAdapter
 

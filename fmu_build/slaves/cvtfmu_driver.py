@@ -1,5 +1,6 @@
 """Driver.fmu: :class:`cvt_fmu.driver.Driver` (speed-trace follower)."""
 
+import fmu_build  # noqa: F401 - first: installs the FMU's numba cache before the kernels load
 from cvt_fmu.driver import COMPACT_CAR_DRIVER, Driver
 from fmu_build.adapter import ModelAdapter
 

@@ -1,5 +1,6 @@
 """Engine.fmu: :class:`cvt_fmu.engine.Engine` (1.8 L SI engine with its launch device)."""
 
+import fmu_build  # noqa: F401 - first: installs the FMU's numba cache before the kernels load
 from cvt_fmu.engine import ENGINE_1P8L_SI, Engine
 from fmu_build.adapter import ModelAdapter
 

@@ -1,5 +1,6 @@
 """SteppedAT.fmu: :class:`cvt_fmu.stepped.SteppedAT` (6-speed automatic, the baseline)."""
 
+import fmu_build  # noqa: F401 - first: installs the FMU's numba cache before the kernels load
 from cvt_fmu.stepped import U760E_6AT, SteppedAT
 from fmu_build.adapter import ModelAdapter
 

@@ -1,5 +1,6 @@
 """Vehicle.fmu: :class:`cvt_fmu.vehicle.Vehicle` (longitudinal car after the CVT secondary)."""
 
+import fmu_build  # noqa: F401 - first: installs the FMU's numba cache before the kernels load
 from cvt_fmu.vehicle import COROLLA_2016_LE_CVT, Vehicle
 from fmu_build.adapter import ModelAdapter
 
