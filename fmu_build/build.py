@@ -37,6 +37,7 @@ from pythonfmu import Fmi2Slave
 import cvt_fmu
 from cvt_fmu.errors import CvtFmuError, ParameterError
 
+from . import kernel_cache
 from .adapter import BUILD_ID_FILE
 from .front import WRAPPER_SUFFIX, front_binary
 
@@ -205,6 +206,8 @@ def build_fmu(script: Path, out_dir: Path, *, code: Bundle | None = None) -> Pat
         fmu.writestr("resources/slavemodule.txt", script.stem)
         fmu.writestr(f"resources/{BUILD_ID_FILE}", code.build_id)
         for arcname, data in code.files.items():
+            fmu.writestr(arcname, data)
+        for arcname, data in kernel_cache.cache_files(script, code).items():  # not in build id
             fmu.writestr(arcname, data)
     partial.replace(target)
     return target
