@@ -24,12 +24,13 @@ import os
 import shutil
 import subprocess
 import tempfile
+import zipfile
 from functools import cache
 from pathlib import Path
 
 from cvt_fmu.errors import CvtFmuError
 
-__all__ = ["FRONT_SOURCE", "WRAPPER_SUFFIX", "front_binary", "FrontBuildError"]
+__all__ = ["FRONT_SOURCE", "WRAPPER_SUFFIX", "FrontBuildError", "add_front", "front_binary"]
 
 FRONT_SOURCE = Path(__file__).resolve().parent / "data" / "fmi2_front.c"
 #: pythonfmu's wrapper sits beside the front as ``<modelIdentifier><WRAPPER_SUFFIX>``
@@ -66,3 +67,29 @@ def front_binary() -> bytes:
             first = (proc.stderr.strip().splitlines() or ["no output"])[0]
             raise FrontBuildError(f"{compiler} failed on {FRONT_SOURCE.name}: {first}")
         return out.read_bytes()
+
+
+def add_front(fmu: Path) -> Path:
+    """Put the front over the Linux binary of an FMU that pythonfmu's own builder wrote.
+
+    ``binaries/linux64/<id>.so`` becomes ``<id>_pythonfmu.so`` and the front takes its
+    name; the archive is rewritten whole and replaces the old one only when complete.
+    An FMU that already has its front is left as it is.
+    """
+    fmu = Path(fmu)
+    with zipfile.ZipFile(fmu) as archive:
+        entries = [(info, archive.read(info)) for info in archive.infolist()]
+    names = {info.filename for info, _ in entries}
+    partial = fmu.with_name(fmu.name + ".part")
+    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as out:
+        for info, data in entries:
+            name = info.filename
+            wrapped = name[: -len(".so")] + WRAPPER_SUFFIX
+            if (name.startswith("binaries/linux64/") and name.endswith(".so")
+                    and not name.endswith(WRAPPER_SUFFIX) and wrapped not in names):
+                out.writestr(wrapped, data)
+                out.writestr(name, front_binary())
+            else:
+                out.writestr(info, data)
+    partial.replace(fmu)
+    return fmu

@@ -81,6 +81,8 @@ def build_stand_ins(
     """
     from pythonfmu import FmuBuilder
 
+    from fmu_build.front import add_front
+
     out_dir = Path(out_dir or tempfile.mkdtemp(prefix="stand_ins_"))
     out_dir.mkdir(parents=True, exist_ok=True)
     extra_outputs = extra_outputs or {}
@@ -98,5 +100,7 @@ def build_stand_ins(
         script = out_dir / "scripts" / f"standin_{model.lower()}_{digest}.py"
         script.parent.mkdir(exist_ok=True)
         script.write_text(text)
-        paths[comp.name] = Path(FmuBuilder.build_FMU(script, dest=out_dir))
+        # the same front over pythonfmu's wrapper as the project's FMUs: without it a
+        # process that loaded a stand-in could abort in exit() (fmu_build.front)
+        paths[comp.name] = add_front(Path(FmuBuilder.build_FMU(script, dest=out_dir)))
     return paths

@@ -10,8 +10,9 @@ enough processes that such a rate cannot pass: at one abort in two runs, 18 clea
 runs happen by chance once in 260 000.
 
 The C host of tests/test_fmus.py covers a host that is not Python (both with its own
-interpreter and with pythonfmu's); ``powertrain-demo`` and the sweep's Dask workers
-are covered in tests/test_reliability_demo.py and tests/test_demo_sweep.py.
+interpreter and with pythonfmu's). The sweep's Dask worker processes are hosts too:
+before the fix, 2 of 3 four-run sweeps over the real FMUs printed glibc's
+``corrupted double-linked list`` from a worker that aborted at exit.
 """
 
 from __future__ import annotations
@@ -67,13 +68,14 @@ def unzipped(tmp_path_factory) -> dict[str, Path]:
     import fmu_build
 
     folder = tmp_path_factory.mktemp("host_exit")
-    built = fmu_build.build_fmus(folder / "fmu", (*FMUS, "Vehicle"))
+    built = fmu_build.build_fmus(folder / "fmu", (*FMUS, "Vehicle", "Engine", "Driver"))
     dirs = {}
     for name, path in built.items():
         dirs[name] = folder / name
         with zipfile.ZipFile(path) as archive:
             archive.extractall(dirs[name])
     dirs["Vehicle.fmu"] = built["Vehicle"]
+    dirs["fmu_dir"] = folder / "fmu"
     # the first run in an unpacking may compile the numba kernels: not what is tested
     for name in FMUS:
         warm = _run([HOST_SCRIPT, str(dirs[name]), "0"], {})
@@ -110,3 +112,19 @@ def test_simulate_fmu_exits_cleanly_every_time(unzipped):
     procs = _many(jobs, {"PYTHONMALLOC": "debug"})
     assert [p.returncode for p in procs] == [0] * len(jobs), [p.stderr[-300:] for p in procs]
     assert all(p.stdout.strip() == "rows 21" for p in procs), [p.stdout for p in procs]
+
+
+def test_sweep_workers_exit_cleanly(unzipped, tmp_path):
+    """Three sweeps of three Dask worker processes each: nine worker exits, each of which
+    aborted about one time in three before the fix."""
+    for k in range(3):
+        proc = subprocess.run(
+            [str(Path(sys.executable).parent / "powertrain-demo"), "sweep", "--cycle", "udds",
+             "--stop", "2", "--fmu-dir", str(unzipped["fmu_dir"]), "--no-build",
+             "--grid", "controller.safety_factor=1.1,1.3,1.6", "--workers", "3",
+             "--out", str(tmp_path / f"sweep{k}")],
+            capture_output=True, text=True, timeout=600, check=False)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        for sign in ("corrupted", "double free", "exited with status", "Aborted"):
+            assert sign not in proc.stderr, proc.stderr[-2000:]
+        assert "3 runs (0 incomplete)" in proc.stdout, proc.stdout
