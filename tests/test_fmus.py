@@ -5,7 +5,7 @@ under ``fmpy.simulate_fmu`` with scripted inputs (steps and ramps) and compared 
 its model stepped in process with the same times and step sizes FMPy uses; instances
 of one FMU and all FMUs in one process are stepped interleaved and must give what
 each gives alone; the model descriptions are read against the contract in
-/work/shared/fmu-interface.md. An FMU whose model has not landed in ``cvt_fmu`` yet
+docs/fmus.md ("The contract"). An FMU whose model has not landed in ``cvt_fmu`` yet
 is skipped with the build error as the reason.
 """
 
@@ -460,7 +460,7 @@ def test_fmu_runs_without_the_project_on_the_path(fmu_dir, tmp_path, name):
 
 # --------------------------------------------------------------------- the contract
 
-# transcribed from /work/shared/fmu-interface.md (and the helpers' agreed extras)
+# transcribed from docs/fmus.md, "The contract" (and the helpers' agreed extras)
 CONTRACT: dict[str, list[tuple[str, str, str]]] = {
     "CVT": [
         ("tau_in", "input", "N.m"), ("w_out", "input", "rad/s"), ("F_p", "input", "N"),
