@@ -33,7 +33,6 @@ from . import pulley as sferra
 from .dynamic import DynamicModel, Port
 from .errors import CosimulationError, InputError, ParameterError, check_range
 from .friction import (
-    LUGRE_DEFAULT,
     TABLE_5_3_CASE_1,
     TABLE_5_3_CASE_2,
     TABLE_5_3_CASE_3,
@@ -42,6 +41,8 @@ from .friction import (
     ContinuousCoulomb,
     LuGre,
     Stribeck,
+    kernel_args,
+    law_for_friction_model,
 )
 from .results import SimulationResult
 
@@ -60,7 +61,6 @@ __all__ = [
     "CASE_LOAD_TORQUE_NM",
     "chain_case",
     "chain_for_friction_model",
-    "friction_kernel_args",
     "max_time_step_s",
     "arrange_initial_position",
     "simulate_chain",
@@ -327,18 +327,14 @@ def chain_for_friction_model(
 ) -> ChainCVTParameters:
     """Parameters for the FMU contract's ``friction_model`` number (1..4).
 
-    1, 2, 3 are Table 5.3's cases (continuous Coulomb, boundary lubrication, Stribeck),
-    4 is LuGre (``LUGRE_DEFAULT``, a project choice: the dissertation gives no numbers).
+    The chain rig's laws of :data:`cvt_fmu.friction.FRICTION_MODEL_LAWS`: 1, 2, 3 are
+    Table 5.3's cases (continuous Coulomb, boundary lubrication, Stribeck), 4 is LuGre
+    (``LUGRE_DEFAULT``, a project choice: the dissertation gives no numbers).
     """
-    laws = {1: TABLE_5_3_CASE_1, 2: TABLE_5_3_CASE_2, 3: TABLE_5_3_CASE_3, 4: LUGRE_DEFAULT}
-    if friction_model not in laws:
-        raise ParameterError(
-            f"friction_model = {friction_model!r} is not one of 1, 2, 3, 4 "
-            "(continuous Coulomb, boundary lubrication, Stribeck, LuGre)"
-        )
+    law = law_for_friction_model(friction_model, "chain_rig")
     if clearance not in _CLEARANCES:
         raise ParameterError(f"clearance = {clearance!r} is not one of 'I', 'II' (Table 5.2)")
-    return replace(base, friction=laws[friction_model], clearance=_CLEARANCES[clearance])
+    return replace(base, friction=law, clearance=_CLEARANCES[clearance])
 
 
 def max_time_step_s(p: ChainCVTParameters) -> float:
@@ -351,26 +347,6 @@ def max_time_step_s(p: ChainCVTParameters) -> float:
     c = p.clearance
     b_max = max(c.b1_Ns_m, c.b2_Ns_m, c.b3_Ns_m)
     return 1e-4 if b_max == 0.0 else min(1e-4, 0.8 * p.link_mass_kg / (2.0 * b_max))
-
-
-def friction_kernel_args(law: FrictionLawType) -> tuple[int, np.ndarray]:
-    """The friction law as the kernel takes it: an integer id and a parameter array."""
-    if isinstance(law, ConstantCoulomb):
-        return ck.LAW_CONSTANT, np.array([law.mu0])
-    if isinstance(law, ContinuousCoulomb):
-        return ck.LAW_CONTINUOUS_COULOMB, np.array([law.mu0, law.a, law.b_m_s])
-    if isinstance(law, BoundaryLubrication):
-        return ck.LAW_BOUNDARY_LUBRICATION, np.array(
-            [law.mu0, law.f_r, law.kappa_s_m, law.lambda_s_m]
-        )
-    if isinstance(law, Stribeck):
-        return ck.LAW_STRIBECK, np.array([law.alpha0, law.alpha1, law.alpha2_s_m, law.v0_m_s])
-    if isinstance(law, LuGre):
-        return ck.LAW_LUGRE, np.array(
-            [law.mu_c, law.mu_s, law.v_s_m_s, law.sigma0_per_m, law.sigma1_s_per_m,
-             law.sigma2_s_per_m]
-        )
-    raise ParameterError(f"friction law {law!r} has no kernel implementation")
 
 
 @dataclass(frozen=True)
@@ -585,7 +561,7 @@ class ChainStepper:
             params, driver_speed_rad_s=initial_driver_speed_rad_s
         )
         self._prm = _parameter_vector(params, self.config, groove)
-        self._law_id, self._fp = friction_kernel_args(params.friction)
+        self._law_id, self._fp = kernel_args(params.friction)
         self._theta_c = (
             sferra.wedge_centre_rad(params.driver_radius_m, params.driven_radius_m),
             sferra.wedge_centre_rad(params.driven_radius_m, params.driver_radius_m),

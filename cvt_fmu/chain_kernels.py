@@ -15,10 +15,9 @@ unconditionally stable however steep the friction characteristic is at zero slip
 The rest (link springs and dampers of Fig. 3.16, bolt springs of eq. 83, sheave and
 pulley dynamics) is explicit.
 
-Friction laws cannot be dataclasses inside numba: a law is an integer id
-(:data:`LAW_CONSTANT` ... :data:`LAW_LUGRE`) and a float parameter array;
-:func:`friction_mu` re-implements the formulas of :mod:`cvt_fmu.friction`, and
-``tests/test_chain.py`` holds the copy to the original for every law.
+Friction laws cannot be dataclasses inside numba: a law is its kernel id and float
+parameter array (:func:`cvt_fmu.friction.kernel_args`), evaluated by the compiled laws of
+:mod:`cvt_fmu.friction.kernels`; only LuGre's per-link bristle state is handled here.
 """
 
 from __future__ import annotations
@@ -29,13 +28,8 @@ import numpy as np
 from numba import njit
 
 from . import pulley as _pulley
-
-# -- friction laws -----------------------------------------------------------------------
-LAW_CONSTANT = 0  # fp = [mu0]
-LAW_CONTINUOUS_COULOMB = 1  # fp = [mu0, a, b_m_s]                         eq. 27
-LAW_BOUNDARY_LUBRICATION = 2  # fp = [mu0, f_r, kappa_s_m, lambda_s_m]      Fig. 3.17a
-LAW_STRIBECK = 3  # fp = [alpha0, alpha1, alpha2_s_m, v0_m_s]                 Fig. 3.17b
-LAW_LUGRE = 4  # fp = [mu_c, mu_s, v_s_m_s, sigma0_per_m, sigma1_s_per_m, sigma2_s_per_m]
+from .friction import kernels as _fk
+from .friction.ids import LAW_LUGRE, LUGRE_SIGMA0, LUGRE_SIGMA1, LUGRE_SIGMA2
 
 # -- parameter vector slots --------------------------------------------------------------
 P_MASS = 0  # link mass [kg]
@@ -102,39 +96,6 @@ A_P_CLAMP = 13  # power the clamping forces deliver to the sheaves [W]
 N_ACC = 14
 
 _axial_opening_m = njit(cache=True)(_pulley.axial_opening_m)
-
-
-@njit(cache=True)
-def lugre_g(fp, s):
-    """LuGre's Stribeck curve g(v) [-] at slip speed ``s >= 0``."""
-    return fp[0] + (fp[1] - fp[0]) * math.exp(-((s / fp[2]) ** 2))
-
-
-@njit(cache=True)
-def friction_mu(law_id, fp, s):
-    """Friction coefficient at slip speed ``s >= 0`` [m/s]: the laws of cvt_fmu.friction.
-
-    LuGre returns its steady-state curve ``g(s) + sigma2 s``.
-    """
-    if law_id == LAW_CONSTANT:
-        return fp[0]
-    if law_id == LAW_CONTINUOUS_COULOMB:
-        return fp[1] + (fp[0] - fp[1]) * (1.0 - math.exp(-s / fp[2]))
-    if law_id == LAW_BOUNDARY_LUBRICATION:
-        rise = 1.0 - math.exp(-fp[2] * s)
-        return fp[0] * rise * (1.0 + (fp[1] - 1.0) * math.exp(-fp[3] * s))
-    if law_id == LAW_STRIBECK:
-        return fp[0] + fp[1] * math.exp(-((s / fp[3]) ** 2)) + fp[2] * s
-    return lugre_g(fp, s) + fp[5] * s
-
-
-@njit(cache=True)
-def friction_mu_array(law_id, fp, s_arr):
-    """:func:`friction_mu` over an array (for the test that holds the copy to the original)."""
-    out = np.empty_like(s_arr)
-    for k in range(s_arr.shape[0]):
-        out[k] = friction_mu(law_id, fp, abs(s_arr[k]))
-    return out
 
 
 @njit(cache=True)
@@ -318,25 +279,27 @@ def step_chain(
                     if contact[i] != p:
                         z[i, 0] = 0.0
                         z[i, 1] = 0.0
-                    gs = lugre_g(fp, g)
-                    rate = fp[3] * g / gs
+                    sigma0, sigma1 = fp[LUGRE_SIGMA0], fp[LUGRE_SIGMA1]
+                    sigma2 = fp[LUGRE_SIGMA2]
+                    gs = _fk.lugre_g(fp, g)
+                    rate = sigma0 * g / gs
                     if rate > 0.0:
                         decay = math.exp(-rate * dt)
-                        zs_r, zs_t = gs * g_r / (fp[3] * g), gs * g_t / (fp[3] * g)
+                        zs_r, zs_t = gs * g_r / (sigma0 * g), gs * g_t / (sigma0 * g)
                         z[i, 0] = zs_r + (z[i, 0] - zs_r) * decay
                         z[i, 1] = zs_t + (z[i, 1] - zs_t) * decay
                     else:
                         z[i, 0] += g_r * dt
                         z[i, 1] += g_t * dt
                     # sigma0 z + sigma1 (g - rate z) + sigma2 g: the g terms go implicit
-                    fr_exp = -n_face * (fp[3] - fp[4] * rate) * z[i, 0]
-                    ft_exp = -n_face * (fp[3] - fp[4] * rate) * z[i, 1]
-                    c_face[i] = n_face * (fp[4] + fp[5])
-                    mr = (fp[3] - fp[4] * rate) * z[i, 0] + (fp[4] + fp[5]) * g_r
-                    mt = (fp[3] - fp[4] * rate) * z[i, 1] + (fp[4] + fp[5]) * g_t
+                    fr_exp = -n_face * (sigma0 - sigma1 * rate) * z[i, 0]
+                    ft_exp = -n_face * (sigma0 - sigma1 * rate) * z[i, 1]
+                    c_face[i] = n_face * (sigma1 + sigma2)
+                    mr = (sigma0 - sigma1 * rate) * z[i, 0] + (sigma1 + sigma2) * g_r
+                    mt = (sigma0 - sigma1 * rate) * z[i, 1] + (sigma1 + sigma2) * g_t
                     mu_now[i] = math.sqrt(mr * mr + mt * mt)
                 else:
-                    mu = friction_mu(law_id, fp, g)
+                    mu, _ = _fk.mu_and_slope(law_id, fp, g)
                     mu_now[i] = mu
                     c_face[i] = n_face * mu / math.sqrt(g * g + v_reg2)
                 # in-plane radial: 2 (N sin b + F_r cos b) = 2 F_b tan b + 2 F_r / cos b

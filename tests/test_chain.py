@@ -23,15 +23,12 @@ from cvt_fmu.chain import (
     arrange_initial_position,
     chain_case,
     clamped_trial,
-    friction_kernel_args,
     link_passing_frequency_Hz,
     simulate_chain,
     wrap_passages,
 )
 from cvt_fmu.errors import InputError, ParameterError
 from cvt_fmu.friction import (
-    APPENDIX_A_BELT_MODEL_2,
-    CHAPTER_4_CASE_1,
     LUGRE_DEFAULT,
     TABLE_5_3_CASE_1,
     TABLE_5_3_CASE_2,
@@ -70,20 +67,7 @@ def thirds(x):
     return float(np.mean(x[:k])), float(np.mean(x[-k:]))
 
 
-# -- the kernel's copies of the physics ---------------------------------------------------
-@pytest.mark.parametrize(
-    "law",
-    [CHAPTER_4_CASE_1, TABLE_5_3_CASE_1, TABLE_5_3_CASE_2, TABLE_5_3_CASE_3,
-     APPENDIX_A_BELT_MODEL_2, LUGRE_DEFAULT],
-    ids=lambda law: type(law).__name__,
-)
-def test_kernel_friction_coefficient_is_the_friction_modules(law):
-    law_id, fp = friction_kernel_args(law)
-    v = np.concatenate([np.linspace(-2.0, 2.0, 401), np.geomspace(1e-6, 10.0, 200)])
-    np.testing.assert_allclose(ck.friction_mu_array(law_id, fp, v), law.mu(v), rtol=1e-12,
-                               atol=1e-15)
-
-
+# -- the kernel's copies of the physics (its friction laws: tests/test_friction_kernels.py) ---
 @pytest.mark.parametrize("law", [TABLE_5_2_CLEARANCE_I, TABLE_5_2_CLEARANCE_II,
                                  FIG_5_8_HIGH_CLEARANCE], ids=["I", "II", "high"])
 def test_kernel_clearance_law_and_its_energy(law):
