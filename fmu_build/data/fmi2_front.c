@@ -30,9 +30,13 @@
  *    fmi2Fatal is therefore never handed back to the wrapper: later calls return
  *    fmi2Error, and fmi2FreeInstance frees only this file's part of it.
  *
- * Messages: the wrapper always logs to this file; messages of status fmi2Warning and
- * worse reach the host whatever its logging setting, the others when the host turned
- * logging on (fmi2Instantiate's loggingOn, fmi2SetDebugLogging and its categories).
+ * Messages: the wrapper always logs to this file (so that it sees every refusal); they
+ * reach the host when the host turned logging on (fmi2Instantiate's loggingOn,
+ * fmi2SetDebugLogging and its categories), as with pythonfmu alone. Not more: FMPy's
+ * simulate_fmu with a logger of its own leaves FMPy's process-wide logger proxy
+ * pointing at that logger after the run, when it is freed, so an FMU that logged with
+ * logging off would crash the next run of the process. Only a failed fmi2Instantiate
+ * (the wrapper cannot be loaded) is reported whatever the setting.
  *
  * Built by `cvt-fmu build` (fmu_build/front.py) with the machine's C compiler.
  */
@@ -214,20 +218,20 @@ static void relay(fmi2ComponentEnvironment env, fmi2String name, fmi2Status stat
                   fmi2String category, fmi2String message, ...) {
     Instance *self = (Instance *)env;
     if (status > self->worst && status != fmi2Pending) self->worst = status;
-    if (self->host.logger == NULL) return;
-    if (status >= fmi2Warning || category_enabled(self, category))
+    if (self->host.logger != NULL && category_enabled(self, category))
         self->host.logger(self->host.componentEnvironment, name, status, category, message);
 }
 
 static void say(Instance *self, fmi2Status status, const char *format, ...) {
+    const char *category = status >= fmi2Error ? "logStatusError" : "logStatusWarning";
+    if (!category_enabled(self, category) && self->inner != NULL) return;
     char text[4600];
     va_list args;
     va_start(args, format);
     vsnprintf(text, sizeof text, format, args);
     va_end(args);
     if (self->host.logger != NULL)
-        self->host.logger(self->host.componentEnvironment, self->name, status,
-                          status >= fmi2Error ? "logStatusError" : "logStatusWarning", text);
+        self->host.logger(self->host.componentEnvironment, self->name, status, category, text);
 }
 
 static fmi2Status finish(Instance *self, fmi2Status status) {
