@@ -260,7 +260,8 @@ def cache_files(script: Path, code) -> dict[str, bytes]:
     empty for any other script, when :data:`DISABLE_ENV` is set, or when the warm-up
     failed (a warning says why). The first call for a build id compiles the kernels of
     all the project's slaves at once (:func:`compile_kernels`); later calls for that
-    build id in the process reuse them.
+    build id in the process reuse them, and so do later build processes on this machine
+    (kept in the temporary folder, :func:`_kept_folder`).
     """
     from .build import FMU_SCRIPTS, SLAVE_DIR
 
@@ -270,9 +271,67 @@ def cache_files(script: Path, code) -> dict[str, bytes]:
     if os.environ.get(DISABLE_ENV):
         return {}
     if code.build_id not in _COMPILED:
-        scripts = [SLAVE_DIR / name for name in FMU_SCRIPTS.values()]
-        _COMPILED[code.build_id] = compile_kernels(code, scripts)
+        kept = _kept_compilation(code.build_id)
+        if kept is None:
+            scripts = [SLAVE_DIR / name for name in FMU_SCRIPTS.values()]
+            kept = compile_kernels(code, scripts)
+            if kept:
+                _keep_compilation(code.build_id, kept)
+        _COMPILED[code.build_id] = kept
     return _COMPILED[code.build_id]
+
+
+def _kept_folder(build_id: str) -> Path:
+    """Where a build's compiled kernels are kept between build processes: the system's
+    temporary folder, one folder per build id, Python, numba and CPU (what numba's
+    compiled code depends on; the build id covers every line of the bundled code)."""
+    import hashlib
+    import importlib.metadata
+    import platform
+
+    try:
+        cpu = next((line for line in Path("/proc/cpuinfo").read_text().splitlines()
+                    if line.startswith("model name")), platform.processor())
+    except OSError:
+        cpu = platform.processor()
+    key = hashlib.sha256("|".join((
+        build_id, sys.version, importlib.metadata.version("numba"), platform.machine(), cpu,
+    )).encode()).hexdigest()[:16]
+    return Path(tempfile.gettempdir()) / "cvt-fmu-kernels" / key
+
+
+def _kept_compilation(build_id: str) -> dict[str, bytes] | None:
+    folder = _kept_folder(build_id)
+    index = folder / "files.txt"
+    if not index.is_file():
+        return None
+    try:
+        names = index.read_text().splitlines()
+        return {name: (folder / "files" / name).read_bytes() for name in names}
+    except OSError:
+        return None
+
+
+def _keep_compilation(build_id: str, files: dict[str, bytes]) -> None:
+    """Write the compiled kernels whole into a fresh folder, then rename it into place
+    (a concurrent build that got there first wins; its files are the same build's)."""
+    folder = _kept_folder(build_id)
+    if folder.exists():
+        return
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=folder.name + ".", dir=folder.parent))
+        for name, data in files.items():
+            path = staging / "files" / name
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(data)
+        (staging / "files.txt").write_text("\n".join(files) + "\n")
+        try:
+            staging.rename(folder)
+        except OSError:  # another build renamed its copy first
+            shutil.rmtree(staging, ignore_errors=True)
+    except OSError:
+        pass  # keeping is an optimisation; the FMUs have their cache either way
 
 
 def compile_kernels(code, scripts: Sequence[Path]) -> dict[str, bytes]:
