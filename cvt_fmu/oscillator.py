@@ -24,9 +24,9 @@ What is here:
 - :func:`lyapunov_spectrum`: Benettin's method, the exact tangent map of each Radau
   IIA step re-orthonormalised by QR after every step.
 
-Friction laws come from :mod:`cvt_fmu.friction`; the compiled kernels evaluate the
-static laws (constant, continuous Coulomb, boundary lubrication, Stribeck) from their
-parameters, and a test checks them against the law objects.
+Friction laws come from :mod:`cvt_fmu.friction`: the static laws (constant, continuous
+Coulomb, boundary lubrication, Stribeck) in readable form for :func:`rhs` and
+:func:`jacobian`, and compiled (:mod:`cvt_fmu.friction.kernels`) for the integrator.
 """
 
 from __future__ import annotations
@@ -51,9 +51,11 @@ from .friction import (
     ConstantCoulomb,
     ContinuousCoulomb,
     Stribeck,
+    law_array,
     signed_mu,
     signed_mu_derivative,
 )
+from .friction import kernels as _fk
 from .results import SimulationResult
 
 __all__ = [
@@ -169,51 +171,6 @@ APPENDIX_F_INITIAL_CONDITIONS = np.array(
 in [m, m/s, m, m/s], with ``vb`` = 3.5 m/s written out. The listing holds 32 rows."""
 
 
-# -- friction, packed for the compiled kernels ------------------------------------------
-def _friction_code(law: StaticLaw) -> np.ndarray:
-    """``[kind, p1, p2, p3, p4]``: the law's parameters for :func:`_signed_mu_nb`."""
-    if isinstance(law, ConstantCoulomb):
-        return np.array([0.0, law.mu0, 0.0, 0.0, 0.0])
-    if isinstance(law, ContinuousCoulomb):
-        return np.array([1.0, law.mu0, law.a, law.b_m_s, 0.0])
-    if isinstance(law, BoundaryLubrication):
-        return np.array([2.0, law.mu0, law.f_r, law.kappa_s_m, law.lambda_s_m])
-    return np.array([3.0, law.alpha0, law.alpha1, law.alpha2_s_m, law.v0_m_s])
-
-
-@numba.njit(cache=True)
-def _mu_dmu_nb(code, vr):
-    """mu(|vr|) and d(mu)/d(vr) of the law packed in ``code`` (as cvt_fmu.friction)."""
-    kind = int(code[0])
-    s = abs(vr)
-    sg = 1.0 if vr > 0.0 else (-1.0 if vr < 0.0 else 0.0)
-    if kind == 0:
-        return code[1], 0.0
-    if kind == 1:
-        mu0, a, b = code[1], code[2], code[3]
-        e = math.exp(-s / b)
-        return a + (mu0 - a) * (1.0 - e), sg * (mu0 - a) / b * e
-    if kind == 2:
-        mu0, fr, kap, lam = code[1], code[2], code[3], code[4]
-        ek = math.exp(-kap * s)
-        el = math.exp(-lam * s)
-        rise = 1.0 - ek
-        peak = 1.0 + (fr - 1.0) * el
-        return mu0 * rise * peak, sg * mu0 * (kap * ek * peak - rise * lam * (fr - 1.0) * el)
-    a0, a1, a2, v0 = code[1], code[2], code[3], code[4]
-    gauss = math.exp(-((s / v0) ** 2))
-    return a0 + a1 * gauss + a2 * s, -2.0 * a1 * vr / v0**2 * gauss + a2 * sg
-
-
-@numba.njit(cache=True)
-def _signed_mu_nb(code, vr, lam):
-    """``mu(vr) (2/pi) atan(lam vr)`` and its derivative in ``vr``."""
-    mu, dmu = _mu_dmu_nb(code, vr)
-    sgn = 2.0 / math.pi * math.atan(lam * vr)
-    dsgn = 2.0 * lam / (math.pi * (1.0 + (lam * vr) ** 2))
-    return mu * sgn, dmu * sgn + mu * dsgn
-
-
 # -- the vector field, compiled ----------------------------------------------------------
 def _pack(p: OscillatorParameters) -> np.ndarray:
     return np.array(
@@ -223,11 +180,16 @@ def _pack(p: OscillatorParameters) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _f_and_jac_nb(y, q, code):
-    """Right-hand side of eq. 11 in state ``[x1, v1, x2, v2]`` and its Jacobian."""
+def _f_and_jac_nb(y, q, law):
+    """Right-hand side of eq. 11 in state ``[x1, v1, x2, v2]`` and its Jacobian.
+
+    ``q`` holds the parameters (:func:`_pack`), ``law`` the friction law
+    (``cvt_fmu.friction.law_array``), evaluated by ``cvt_fmu.friction.kernels``.
+    """
     k1, k2, c1, c2, m1, m2, vb, lam, g = q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8]
-    s1, ds1 = _signed_mu_nb(code, y[1] - vb, lam)
-    s2, ds2 = _signed_mu_nb(code, y[3] - vb, lam)
+    law_id, fp = _fk.unpack(law)
+    s1, ds1 = _fk.signed_mu_and_slope(law_id, fp, y[1] - vb, lam)
+    s2, ds2 = _fk.signed_mu_and_slope(law_id, fp, y[3] - vb, lam)
     f = np.empty(4)
     f[0] = y[1]
     f[1] = (-(k1 + k2) * y[0] + k2 * y[2] - (c1 + c2) * y[1] + c2 * y[3] - m1 * g * s1) / m1
@@ -260,7 +222,7 @@ _RADAU_C = np.array([(4 - _S6) / 10, (4 + _S6) / 10, 1.0])
 
 
 @numba.njit(cache=True)
-def _radau_step_nb(y, h, q, code, newton_tol):
+def _radau_step_nb(y, h, q, law, newton_tol):
     """One Radau IIA step: ``(y_new, tangent, ok)``; ``tangent`` = d(y_new)/d(y).
 
     The stage increments ``Z`` solve ``Z = h (A x I) f(y + Z)`` by full Newton. The
@@ -269,7 +231,7 @@ def _radau_step_nb(y, h, q, code, newton_tol):
     """
     a = _RADAU_A
     z = np.zeros(12)
-    f0, _ = _f_and_jac_nb(y, q, code)
+    f0, _ = _f_and_jac_nb(y, q, law)
     for i in range(3):
         z[4 * i : 4 * i + 4] = _RADAU_C[i] * h * f0
     fs = np.empty((3, 4))
@@ -277,7 +239,7 @@ def _radau_step_nb(y, h, q, code, newton_tol):
     ok = False
     for _ in range(25):
         for j in range(3):
-            fj, jj = _f_and_jac_nb(y + z[4 * j : 4 * j + 4], q, code)
+            fj, jj = _f_and_jac_nb(y + z[4 * j : 4 * j + 4], q, law)
             fs[j] = fj
             js[j] = jj
         res = np.empty(12)
@@ -299,7 +261,7 @@ def _radau_step_nb(y, h, q, code, newton_tol):
     if not ok:
         return y.copy(), np.eye(4), False
     for j in range(3):
-        _, js[j] = _f_and_jac_nb(y + z[4 * j : 4 * j + 4], q, code)
+        _, js[j] = _f_and_jac_nb(y + z[4 * j : 4 * j + 4], q, law)
     mat = np.eye(12)
     rhs_t = np.zeros((12, 4))
     for i in range(3):
@@ -322,7 +284,7 @@ def _near_switch(y_a, y_b, vb, zone):
 
 
 @numba.njit(cache=True)
-def _advance_nb(y, h, q, code, tol):
+def _advance_nb(y, h, q, law, tol):
     """Advance by ``h`` in adaptive sub-steps; ``(y, tangent, ok)``.
 
     ``tol = (rtol, atol, newton_tol, zone_m_s)``. Where both relative speeds stay
@@ -342,15 +304,15 @@ def _advance_nb(y, h, q, code, tol):
     y_now = y.copy()
     while t_done < h * (1.0 - 1e-12):
         sub = min(sub, h - t_done)
-        y_big, t_big, ok = _radau_step_nb(y_now, sub, q, code, newton_tol)
+        y_big, t_big, ok = _radau_step_nb(y_now, sub, q, law, newton_tol)
         if ok and not _near_switch(y_now, y_big, vb, zone):
             y_now = y_big
             tangent = t_big @ tangent
             t_done += sub
             sub *= 4.0
             continue
-        y_half, t1, ok1 = _radau_step_nb(y_now, 0.5 * sub, q, code, newton_tol)
-        y_small, t2, ok2 = _radau_step_nb(y_half, 0.5 * sub, q, code, newton_tol)
+        y_half, t1, ok1 = _radau_step_nb(y_now, 0.5 * sub, q, law, newton_tol)
+        y_small, t2, ok2 = _radau_step_nb(y_half, 0.5 * sub, q, law, newton_tol)
         err = np.inf
         if ok and ok1 and ok2:
             scale = atol + rtol * np.maximum(np.abs(y_small), np.abs(y_now))
@@ -368,7 +330,7 @@ def _advance_nb(y, h, q, code, tol):
 
 
 @numba.njit(cache=True)
-def _run_nb(y0, h, n_steps, record_every, q, code, tol, with_tangent, q_basis, logs):
+def _run_nb(y0, h, n_steps, record_every, q, law, tol, with_tangent, q_basis, logs):
     """``n_steps`` steps of ``h``; every ``record_every`` steps a row of states and logs.
 
     With ``with_tangent`` the orthonormal basis ``q_basis`` is carried through each
@@ -380,7 +342,7 @@ def _run_nb(y0, h, n_steps, record_every, q, code, tol, with_tangent, q_basis, l
     log_rows = np.empty((n_rec, 4))
     y = y0.copy()
     for n in range(n_steps):
-        y, tangent, ok = _advance_nb(y, h, q, code, tol)
+        y, tangent, ok = _advance_nb(y, h, q, law, tol)
         if not ok:
             return states[: n // record_every], log_rows[: n // record_every], y, q_basis, logs, n
         if with_tangent:
@@ -500,7 +462,7 @@ def simulate(
     start = time.perf_counter()
     if integrator == "radau_iia":
         states, _, _, _, _, done = _run_nb(
-            y0, dt_s, n, 1, _pack(p), _friction_code(p.friction), _tol(rtol, atol), False,
+            y0, dt_s, n, 1, _pack(p), law_array(p.friction), _tol(rtol, atol), False,
             np.eye(4), np.zeros(4),
         )
         y = np.vstack([y0, states])
@@ -752,13 +714,13 @@ def lyapunov_spectrum(
     check_range("record_every_s", record_every_s, low=dt_s, high=t_end_s, unit="s")
     every = max(1, int(round(record_every_s / dt_s)))
     n = (n // every) * every
-    q, code, tol = _pack(p), _friction_code(p.friction), _tol(rtol, atol)
+    q, law, tol = _pack(p), law_array(p.friction), _tol(rtol, atol)
     basis, logs = np.eye(4), np.zeros(4)
     start = time.perf_counter()
     if transient_s > 0.0:
         n_tr = _check_times(transient_s, dt_s)
         _, _, y, basis, _, ok_steps = _run_nb(
-            y, dt_s, n_tr, n_tr, q, code, tol, True, basis, np.zeros(4)
+            y, dt_s, n_tr, n_tr, q, law, tol, True, basis, np.zeros(4)
         )
         if ok_steps < n_tr:
             raise InputError(f"the transient run failed at t = {ok_steps * dt_s:g} s")
@@ -767,7 +729,7 @@ def lyapunov_spectrum(
     while done < n:
         steps = min(chunk, n - done)
         st, lg, y, basis, logs, ok_steps = _run_nb(
-            y, dt_s, steps, every, q, code, tol, True, basis, logs
+            y, dt_s, steps, every, q, law, tol, True, basis, logs
         )
         states.append(st)
         log_rows.append(lg)

@@ -15,12 +15,9 @@ from scipy.linalg import expm
 from cvt_fmu import oscillator as osc
 from cvt_fmu.errors import InputError, ParameterError
 from cvt_fmu.friction import (
-    TABLE_5_3_CASE_1,
-    TABLE_5_3_CASE_2,
-    TABLE_5_3_CASE_3,
     ConstantCoulomb,
     LuGre,
-    signed_mu,
+    law_array,
     signed_mu_derivative,
 )
 
@@ -70,20 +67,7 @@ def test_bad_initial_condition_is_an_input_error():
         osc.simulate(CASE_1, [0, 0, 0, math.inf])
 
 
-# -- the vector field ------------------------------------------------------------------------
-@pytest.mark.parametrize(
-    "law", [CASE_1.friction, CASE_2.friction, TABLE_5_3_CASE_1, TABLE_5_3_CASE_2,
-            TABLE_5_3_CASE_3]
-)
-def test_compiled_friction_matches_the_friction_module(law):
-    v = np.concatenate([np.linspace(-5, 5, 101), [-1e-4, -1e-6, 0.0, 1e-6, 1e-4]])
-    code = osc._friction_code(law)
-    got = np.array([osc._signed_mu_nb(code, x, 1e4) for x in v])
-    np.testing.assert_allclose(got[:, 0], signed_mu(law, v, 1e4), rtol=1e-13, atol=1e-15)
-    np.testing.assert_allclose(
-        got[:, 1], signed_mu_derivative(law, v, 1e4), rtol=1e-12, atol=1e-12)
-
-
+# -- the vector field (its compiled friction laws: tests/test_friction_kernels.py) -----------
 @pytest.mark.parametrize("p", [CASE_1, CASE_2], ids=["case1", "case2"])
 def test_analytic_jacobian_matches_finite_differences_and_the_compiled_one(p):
     rng = np.random.default_rng(1)
@@ -94,7 +78,7 @@ def test_analytic_jacobian_matches_finite_differences_and_the_compiled_one(p):
         fd = np.column_stack(
             [(osc.rhs(y + h * e, p) - osc.rhs(y - h * e, p)) / (2 * h) for e in np.eye(4)])
         np.testing.assert_allclose(jac, fd, rtol=1e-6, atol=1e-6)
-        f_nb, j_nb = osc._f_and_jac_nb(y, osc._pack(p), osc._friction_code(p.friction))
+        f_nb, j_nb = osc._f_and_jac_nb(y, osc._pack(p), law_array(p.friction))
         np.testing.assert_allclose(f_nb, osc.rhs(y, p), rtol=1e-13, atol=1e-13)
         np.testing.assert_allclose(j_nb, jac, rtol=1e-13, atol=1e-13)
 
