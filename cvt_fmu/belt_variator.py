@@ -52,6 +52,8 @@ from . import pulley
 from . import variator_kernels as _k
 from .dynamic import DynamicModel, Port
 from .errors import ParameterError, check_range
+from .friction import kernels as _fk
+from .friction import law_array
 from .variator import (
     BeltVariator,
     VariatorParameters,
@@ -60,7 +62,6 @@ from .variator import (
     gross_slip_mu,
     initial_outputs,
     kernel_constants,
-    law_coefficients,
     radii_from_ratio,
     shipped_map,
 )
@@ -154,14 +155,17 @@ def _fill_geometry(geo, r, r_other, torque, phi, beta0, deform):
 
 @njit(cache=True)
 def _friction_parts(law, lam, s_t, v_r):
-    """``(mu_t, mu_b, d mu_t / d s_t)`` of the law along the sliding direction."""
+    """``(mu_t, mu_b, d mu_t / d s_t)`` of the law along the sliding direction.
+
+    ``law`` as ``cvt_fmu.friction.law_array`` packs it; the coefficient at the sliding
+    speed is eq. 2's smoothed sign times the law (``friction.kernels``).
+    """
+    law_id, fp = _fk.unpack(law)
     speed = math.sqrt(s_t * s_t + v_r * v_r)
-    mu, dmu = _k.mu_of_slip(law, speed)
     if speed < 1e-14:
-        return 0.0, 0.0, mu * _k.TWO_OVER_PI * lam
-    g = _k.TWO_OVER_PI * math.atan(lam * speed)
-    m = mu * g
-    dm = dmu * g + mu * _k.TWO_OVER_PI * lam / (1.0 + lam * lam * speed * speed)
+        mu, _ = _fk.mu_and_slope(law_id, fp, speed)
+        return 0.0, 0.0, mu * _fk.TWO_OVER_PI * lam
+    m, dm = _fk.signed_mu_and_slope(law_id, fp, speed, lam)
     c = s_t / speed
     return m * c, m * v_r / speed, dm * c * c + m * (1.0 - c * c) / speed
 
@@ -447,7 +451,7 @@ class DetailedBeltVariator(DynamicModel):
         consts[_k.C_MU_CAP] = capacity_mu(params.friction_law)
         consts[_k.C_MU_GROSS] = gross_slip_mu(params.friction_law)
         self._consts = consts
-        self._law = law_coefficients(params.friction_law)
+        self._law = law_array(params.friction_law)
         self._wrap_vec = np.array([wrap.band_stiffness_N, params.half_sheave_angle_rad,
                                    1.0 if wrap.pulley_deformation else 0.0])
         thrust_map = shipped_map(params.map_name)

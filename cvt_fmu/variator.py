@@ -39,6 +39,7 @@ from . import friction
 from . import variator_kernels as _k
 from .dynamic import DynamicModel, Port
 from .errors import ParameterError, check_range
+from .friction import kernels as _fk
 
 __all__ = [
     "BeltVariator",
@@ -46,7 +47,6 @@ __all__ = [
     "ThrustRatioMap",
     "shipped_map",
     "MAP_NAMES",
-    "law_coefficients",
     "traction_coefficient",
     "VariatorParameters",
     "ChainVariatorParameters",
@@ -619,39 +619,18 @@ def preset(name: str) -> VariatorParameters:
 
 
 # -- the traction curve --------------------------------------------------------------------
-def law_coefficients(law) -> np.ndarray:
-    """A friction law of :mod:`cvt_fmu.friction` as the kernel's 5-float layout.
-
-    LuGre enters by its steady-state (Stribeck-form) curve: at 10 ms steps the bristle
-    state, with time constants ``g / (sigma0 |v|)`` of microseconds to milliseconds, is in
-    equilibrium.
-    """
-    if isinstance(law, friction.ContinuousCoulomb):
-        return np.array([_k.LAW_CONTINUOUS_COULOMB, law.a, law.mu0 - law.a, law.b_m_s, 0.0])
-    if isinstance(law, friction.BoundaryLubrication):
-        return np.array(
-            [_k.LAW_BOUNDARY_LUBRICATION, law.mu0, law.f_r - 1.0, law.kappa_s_m, law.lambda_s_m]
-        )
-    if isinstance(law, friction.Stribeck):
-        return np.array(
-            [_k.LAW_STRIBECK, law.alpha0, law.alpha1, law.alpha2_s_m, law.v0_m_s**2]
-        )
-    if isinstance(law, friction.LuGre):
-        return np.array(
-            [_k.LAW_STRIBECK, law.mu_c, law.mu_s - law.mu_c, law.sigma2_s_per_m, law.v_s_m_s**2]
-        )
-    raise ParameterError(f"friction law {type(law).__name__} has no reduced-model form")
-
-
 def traction_coefficient(law, v_m_s: float, lambda_s_m: float) -> tuple[float, float]:
     """Signed coefficient ``mu(|v|) sgn_s(v)`` (eq. 2's smoothed sign) and its slope d/dv.
 
     The belt force on the primary is ``F_belt = 2 min(F_p, F_s) / cos(beta) * m(v)`` with
     ``v = r_p w_in - r_s w_out`` the slip speed at the pitch line: the traction curve. Its
     rise over ``|v| < b`` (continuous Coulomb) or ``1/kappa`` (boundary lubrication) is the
-    micro-slip; the saturation (or the stiction peak) is gross slip.
+    micro-slip; the saturation (or the stiction peak) is gross slip. LuGre enters by its
+    steady-state curve: at 10 ms steps the bristle state, with time constants
+    ``g / (sigma0 |v|)`` of microseconds to milliseconds, is in equilibrium.
     """
-    return _k.signed_mu(law_coefficients(law), float(v_m_s), float(lambda_s_m))
+    law_id, fp = friction.kernel_args(law)
+    return _fk.signed_mu_and_slope(law_id, fp, float(v_m_s), float(lambda_s_m))
 
 
 # -- the thrust-ratio map the characterisation writes ---------------------------------------
@@ -895,7 +874,7 @@ class _ReducedVariator(DynamicModel):
         loss = np.zeros_like(kap) if thrust_map is None else thrust_map.torque_loss
         self._buffer = _k.pack_buffer(
             np.zeros(6), kernel_constants(params),
-            law_coefficients(params.friction_law), axes, kap, cap, loss, use_map,
+            friction.law_array(params.friction_law), axes, kap, cap, loss, use_map,
         )
         self._n_out = self._buffer.size - _k.N_OUTPUTS
         self.reset()

@@ -12,7 +12,8 @@ Array layouts
 state (6): w_in at the end of the last step, ratio_geom, previous w_out, last belt torque,
     started flag, r_p.
 consts (22): see ``C_*`` below.
-law (5): law kind (``LAW_*``) and four coefficients (see :func:`mu_of_slip`).
+law (7): the friction law as ``cvt_fmu.friction.law_array`` packs it (kernel id, then its
+    parameters), evaluated by ``cvt_fmu.friction.kernels``.
 axes (9): for ln(ratio), torque ratio, clamping force: first value, spacing, count.
 out (16): the outputs in ``cvt_fmu.variator`` OUTPUTS order (``O_*``).
 """
@@ -23,6 +24,9 @@ import math
 
 import numpy as np
 from numba import njit
+
+from .friction import kernels as _fk
+from .friction.packing import LAW_ARRAY_SIZE
 
 # consts layout
 C_J_P, C_J_S, C_COS_BETA, C_TWO_TAN_BETA, C_K_SHIFT, C_I_MIN, C_I_MAX = range(7)
@@ -36,11 +40,6 @@ N_CONSTS = 23
  O_EFFICIENCY, O_P_SLIP, O_P_MECH, O_P_PUMP, O_P_IN, O_P_OUT, O_E_KIN) = range(16)
 N_OUTPUTS = 16
 
-# law kinds: continuous Coulomb (a, mu0 - a, b); boundary lubrication (mu0, f_r - 1,
-# kappa, lambda); Stribeck form (alpha0, alpha1, alpha2, v0^2), which is also LuGre's
-# steady-state curve (mu_c, mu_s - mu_c, sigma2, v_s^2)
-LAW_CONTINUOUS_COULOMB, LAW_BOUNDARY_LUBRICATION, LAW_STRIBECK = 0, 1, 2
-
 W_REG_RAD_S = 0.1
 """Speed below which drag and pump torques fade linearly to zero [rad/s] (a regularised
 sign: a shaft at rest under no torque stays at rest, without chatter)."""
@@ -48,32 +47,6 @@ V_REF_M_S = 0.01
 """Pitch speed below which ``slip`` is referred to this speed instead of ``w_in r_p``."""
 W_RATIO_MIN_RAD_S = 0.1
 """Secondary speed below which ``ratio`` (w_in / w_out) reports ``ratio_geom``."""
-TWO_OVER_PI = 2.0 / math.pi
-
-
-@njit(cache=True)
-def mu_of_slip(law, s):
-    """``(mu(s), dmu/ds)`` at slip speed ``s = |v| >= 0``: the formulas of cvt_fmu.friction."""
-    kind = int(law[0])
-    if kind == LAW_CONTINUOUS_COULOMB:
-        e = math.exp(-s / law[3])
-        return law[1] + law[2] * (1.0 - e), law[2] / law[3] * e
-    if kind == LAW_BOUNDARY_LUBRICATION:
-        ek = math.exp(-law[3] * s)
-        el = math.exp(-law[4] * s)
-        rise = 1.0 - ek
-        peak = 1.0 + law[2] * el
-        return law[1] * rise * peak, law[1] * (law[3] * ek * peak - rise * law[4] * law[2] * el)
-    g = math.exp(-s * s / law[4])
-    return law[1] + law[2] * g + law[3] * s, -2.0 * law[2] * s / law[4] * g + law[3]
-
-
-@njit(cache=True)
-def signed_mu(law, v, lam):
-    """``mu(|v|) sgn_s(v)`` with eq. 2's smoothed sign ``(2/pi) atan(lam v)``, and d/dv."""
-    m, dm = mu_of_slip(law, abs(v))
-    sg = TWO_OVER_PI * math.atan(lam * v)
-    return m * sg, dm * abs(sg) + m * TWO_OVER_PI * lam / (1.0 + lam * lam * v * v)
 
 
 @njit(cache=True)
@@ -157,12 +130,13 @@ def solve_primary_speed(w0, j_h, tau_in, c_belt, r_p, v_off, c_sgn, c_w, law, la
     without bound both ways, so a root exists; the slope is floored at J/(2h) where the
     friction law falls (Stribeck branch), which keeps the steps pointing downhill.
     """
+    law_id, fp = _fk.unpack(law)
     lo, hi = -math.inf, math.inf
     x = w0
     floor = 0.5 * j_h
     f_last = math.inf
     for _ in range(100):
-        m, dm = signed_mu(law, r_p * x - v_off, lam)
+        m, dm = _fk.signed_mu_and_slope(law_id, fp, r_p * x - v_off, lam)
         d = abs(x) + W_REG_RAD_S
         f = j_h * (x - w0) - tau_in + c_belt * m + c_sgn * x / d + c_w * x
         if f == 0.0:
@@ -390,7 +364,8 @@ def substep(state, c, law, h, J, tau_in, u_a, u_b, F_p, F_s, q_act, mu_factor, t
     x = solve_primary_speed(
         w0, J / h, tau_in, c_belt, r_p, r_s * u_b, c_drag + tau_pump_mag, c[C_DRAG_W], law, lam
     )
-    m, _ = signed_mu(law, r_p * x - r_s * u_b, lam)
+    law_id, fp = _fk.unpack(law)
+    m, _ = _fk.signed_mu_and_slope(law_id, fp, r_p * x - r_s * u_b, lam)
     torque = c_belt * m
     sgn = x / (abs(x) + W_REG_RAD_S)
     tau_mech = c_drag * sgn + c[C_DRAG_W] * x
@@ -473,10 +448,10 @@ def advance_kernel(state, c, law, axes, kap, cap, loss, use_map, tau_in, w_out, 
 # -- one flat buffer per model: a single array crosses the Python-numba boundary ----------
 B_STATE, B_CONSTS = 0, 6
 B_LAW = B_CONSTS + N_CONSTS
-B_AXES = B_LAW + 5
+B_AXES = B_LAW + LAW_ARRAY_SIZE
 B_USE_MAP = B_AXES + 9
 B_TABLES = B_USE_MAP + 1
-"""Buffer layout: state (6), consts, law (5), axes (9), use-map flag (1), then the
+"""Buffer layout: state (6), consts, law (7), axes (9), use-map flag (1), then the
 thrust-ratio table (n_i n_l n_f), the capacity table (n_i n_f), the torque-loss table
 (n_i n_l n_f) and the outputs (16)."""
 
