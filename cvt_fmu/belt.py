@@ -941,7 +941,7 @@ def operating_point(
     fp, fs = mean("axial_force_N"), mean("axial_force2_N")
     slip = 1.0 - mean("omega2_rad_s") * mean("r2_m") / (p.driver_speed_rad_s * mean("r_m"))
     element_law, _ = default_friction(model)
-    mu_gross = float(element_law.mu(10.0))
+    mu_gross = fr.kinetic_limit_mu(element_law)
     capacity = steady_torque_capacity_Nm(clamping_force_N, r2, mu_gross, p.half_sheave_rad)
     transmitted = float(_mean_driven_torque(passed, load))
     return OperatingPoint(ratio, torque_in_Nm, load, transmitted, fp, fs,

@@ -67,7 +67,8 @@ from scipy.optimize import brentq, minimize_scalar
 
 from . import pulley
 from .errors import check_range
-from .variator import VariatorParameters, gross_slip_mu, radii_from_ratio
+from .friction import gross_slip_mu
+from .variator import VariatorParameters, radii_from_ratio
 
 __all__ = [
     "SteadyWrap", "steady_wrap", "max_torque_ratio", "thrust_ratio_steady",

@@ -52,14 +52,13 @@ from . import pulley
 from . import variator_kernels as _k
 from .dynamic import DynamicModel, Port
 from .errors import ParameterError, check_range
+from .friction import gross_slip_mu, law_array
 from .friction import kernels as _fk
-from .friction import law_array
 from .variator import (
     BeltVariator,
     VariatorParameters,
     capacity_mu,
     fitted_ratio_and_radius,
-    gross_slip_mu,
     initial_outputs,
     kernel_constants,
     radii_from_ratio,

@@ -41,6 +41,7 @@ from .friction import (
     ContinuousCoulomb,
     LuGre,
     Stribeck,
+    gross_slip_mu,
     kernel_args,
     law_for_friction_model,
 )
@@ -1057,7 +1058,7 @@ class ChainCVT(DynamicModel):
                  time_step_s: float = 1e-5, initial_driver_speed_rad_s: float = 0.0) -> None:
         self.stepper = ChainStepper(params, time_step_s=time_step_s, groove="clamped",
                                     initial_driver_speed_rad_s=initial_driver_speed_rad_s)
-        self._mu_sat = float(params.friction.mu(1.0))
+        self._mu_sat = gross_slip_mu(params.friction)
         self.reset()
 
     def reset(self) -> None:

@@ -40,6 +40,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .errors import ParameterError, check_range
+from .friction import gross_slip_mu
 from .variator import (
     COMPACT_CAR_CHAIN,
     COMPACT_CAR_PUSH_BELT,
@@ -268,7 +269,7 @@ class DetailedChainSource:
         base = chain.APPENDIX_C_CONFIGURATION
         r_p, _ = radii_from_ratio(ratio_geom, self.params)
         return (1.0 if factor is None else factor) * torque_capacity_Nm(
-            F_s_N, r_p, float(base.friction.mu(1.0)), base.beta0_rad)
+            F_s_N, r_p, gross_slip_mu(base.friction), base.beta0_rad)
 
     def thrust_ratio(self, ratio_geom, torque_ratio, F_s_N):
         key = (ratio_geom, torque_ratio, F_s_N)
@@ -328,7 +329,7 @@ class DetailedChainSource:
             return None
         cfg = chain.APPENDIX_C_CONFIGURATION
         r_p = radii_from_ratio(ratio_geom, self.params)[0]
-        formula = torque_capacity_Nm(F_s_N, r_p, float(cfg.friction.mu(1.0)), cfg.beta0_rad)
+        formula = torque_capacity_Nm(F_s_N, r_p, gross_slip_mu(cfg.friction), cfg.beta0_rad)
         factor = carried / formula
         held = [o for tau, _, o in trials if -o.tau_chain_in_Nm >= 0.9 * tau and tau > 0]
         self.capacity_measured.append({
@@ -608,7 +609,7 @@ def chain_carried_torque_Nm(
 
     cfg, lay = chain_rig_layout(params, ratio_geom, F_s_N, base=base)
     thrust = lay["thrust_ratio"]
-    mu_sat = float(cfg.friction.mu(1.0))
+    mu_sat = gross_slip_mu(cfg.friction)
     tau_high = torque_capacity_Nm(F_s_N, cfg.driver_radius_m, mu_sat, cfg.beta0_rad) / fraction
 
     def excess(tau: float) -> float:

@@ -39,6 +39,7 @@ from . import friction
 from . import variator_kernels as _k
 from .dynamic import DynamicModel, Port
 from .errors import ParameterError, check_range
+from .friction import gross_slip_mu
 from .friction import kernels as _fk
 
 __all__ = [
@@ -343,18 +344,6 @@ def capacity_mu(law) -> float:
     """
     v = np.concatenate(([0.0], np.logspace(-7, 0, 4000)))
     return float(np.max(law.mu(v)))
-
-
-@lru_cache(maxsize=64)
-def gross_slip_mu(law) -> float:
-    """The coefficient in established gross slip: the law at 1 m/s slip speed.
-
-    For continuous Coulomb this is its saturation mu0; for laws with a stiction peak it is
-    the kinetic level past the peak. A belt that has broken away keeps slipping unless
-    the torque is below this level, so the clamping helper and the torque ratio
-    ``lambda`` use it (the multibody chain's ``mu_sat`` is the same definition).
-    """
-    return float(law.mu(1.0))
 
 
 def fitted_ratio_and_radius(

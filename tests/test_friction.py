@@ -176,3 +176,20 @@ def test_contract_friction_model_numbers():
         fr.Stribeck,
         fr.LuGre,
     ]
+
+
+# -- the named friction levels --------------------------------------------------------------
+@pytest.mark.parametrize(("name", "law"), ALL_PRESETS, ids=IDS)
+def test_named_levels_are_the_law_at_their_speeds(name, law):
+    assert fr.gross_slip_mu(law) == float(law.mu(fr.GROSS_SLIP_SPEED_M_S))
+    assert fr.kinetic_limit_mu(law) == float(law.mu(fr.KINETIC_LIMIT_SPEED_M_S))
+
+
+def test_kinetic_limit_is_mu0_where_the_belts_laws_still_carry_stiction_at_1_m_s():
+    belt_laws = (fr.APPENDIX_A_BELT_MODEL_1, fr.APPENDIX_A_BELT_MODEL_2,
+                 fr.APPENDIX_A_BELT_MODEL_3_ELEMENT_PULLEY)
+    for law in belt_laws:
+        assert fr.kinetic_limit_mu(law) == pytest.approx(law.mu0, rel=1e-9)
+    assert fr.gross_slip_mu(fr.APPENDIX_A_BELT_MODEL_2) == pytest.approx(0.2539, abs=1e-4)
+    assert fr.gross_slip_mu(fr.APPENDIX_A_BELT_MODEL_3_ELEMENT_PULLEY) == pytest.approx(
+        0.2602, abs=1e-4)

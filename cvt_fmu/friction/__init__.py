@@ -5,7 +5,8 @@ place:
 
 :mod:`~cvt_fmu.friction.laws`
     the laws as frozen dataclasses evaluated with numpy (``law.mu(v)``,
-    ``law.dmu_dv(v)``) and eq. 2's smoothed sign;
+    ``law.dmu_dv(v)``), eq. 2's smoothed sign, and the two named levels
+    :func:`gross_slip_mu` and :func:`kinetic_limit_mu`;
 :mod:`~cvt_fmu.friction.presets`
     the dissertation's parameter sets (:data:`PRESETS`);
 :mod:`~cvt_fmu.friction.ids`
@@ -37,12 +38,16 @@ from .ids import (
     law_kind,
 )
 from .laws import (
+    GROSS_SLIP_SPEED_M_S,
+    KINETIC_LIMIT_SPEED_M_S,
     BoundaryLubrication,
     ConstantCoulomb,
     ContinuousCoulomb,
     FrictionLaw,
     LuGre,
     Stribeck,
+    gross_slip_mu,
+    kinetic_limit_mu,
     signed_mu,
     signed_mu_derivative,
     smooth_sign,
@@ -77,6 +82,10 @@ __all__ = [
     "smooth_sign_derivative",
     "signed_mu",
     "signed_mu_derivative",
+    "GROSS_SLIP_SPEED_M_S",
+    "gross_slip_mu",
+    "KINETIC_LIMIT_SPEED_M_S",
+    "kinetic_limit_mu",
     "LAW_CONSTANT_COULOMB",
     "LAW_CONTINUOUS_COULOMB",
     "LAW_BOUNDARY_LUBRICATION",

@@ -27,6 +27,7 @@ together.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
@@ -46,6 +47,10 @@ __all__ = [
     "smooth_sign_derivative",
     "signed_mu",
     "signed_mu_derivative",
+    "GROSS_SLIP_SPEED_M_S",
+    "gross_slip_mu",
+    "KINETIC_LIMIT_SPEED_M_S",
+    "kinetic_limit_mu",
 ]
 
 
@@ -341,3 +346,52 @@ def signed_mu_derivative(law: FrictionLaw, v_m_s: ArrayLike, lambda_s_m: float) 
         v_m_s
     ) * smooth_sign_derivative(v_m_s, lambda_s_m)
 
+
+# -- the named friction levels ------------------------------------------------------------
+GROSS_SLIP_SPEED_M_S = 1.0
+"""Slip speed [m/s] at which a law is read for its gross-slip level (:func:`gross_slip_mu`).
+
+The kinetic level a belt or chain that has broken away sees: past every preset's
+micro-slip rise (continuous Coulomb reads ``mu0`` to ``exp(-10)`` or closer) and past the
+stiction peaks of boundary lubrication (at ``|v| ~ 1/kappa``, 4-10 mm/s for the CVT
+presets), on the falling branch. Laws that fall slowly keep part of their excess here:
+Table 5.3 case 2 +0.3 %, Appendix A models 2 and 3 +1.6 % and +4.1 %, Table 5.3 case 3
+(Stribeck velocity 0.8 m/s) +8.8 % over ``alpha0``. The reduced variators' clamping and
+torque-ratio relations, the multibody chain's ``mu_sat`` and the characterisation's
+capacity formula all read the law at this one speed, so that they compare like with
+like."""
+
+KINETIC_LIMIT_SPEED_M_S = 10.0
+"""Slip speed [m/s] at which a law is read for its kinetic limit (:func:`kinetic_limit_mu`).
+
+Ten times :data:`GROSS_SLIP_SPEED_M_S`, where Appendix A's slowly falling element-pulley
+laws have lost their stiction excess as well (decay rates ``lambda = 4`` and ``2 s/m`` in
+models 2 and 3): all three read ``mu0 = 0.25`` to 6e-10 here, against 0.2539 and 0.2602
+at 1 m/s. Laws with a viscous term do not settle (``alpha2 |v|``: Table 5.3 case 3 reads
+0.26 here); the transient belt, the one user, takes Appendix A's laws only."""
+
+
+@lru_cache(maxsize=64)
+def gross_slip_mu(law: FrictionLaw) -> float:
+    """The coefficient in established gross slip: the law at :data:`GROSS_SLIP_SPEED_M_S`.
+
+    For continuous Coulomb this is its saturation ``mu0``; for laws with a stiction peak it
+    is the kinetic level past the peak. A belt that has broken away keeps slipping unless
+    the torque is below this level, so the reduced variators' clamping helper and torque
+    ratio ``lambda``, the multibody chain's ``mu_sat`` and the characterisation's capacity
+    formula all use it.
+    """
+    return float(law.mu(GROSS_SLIP_SPEED_M_S))
+
+
+def kinetic_limit_mu(law: FrictionLaw) -> float:
+    """The law's kinetic level with any stiction excess decayed: the law at
+    :data:`KINETIC_LIMIT_SPEED_M_S`.
+
+    The transient belt's operating point (``cvt_fmu.belt.operating_point``) has always
+    taken its steady gross-slip capacity (eqs. 28-29) with this level: ``mu0`` of Appendix
+    A's element-pulley laws, where :func:`gross_slip_mu` would carry 1.6 % (model 2) and
+    4.1 % (model 3) of their stiction excess. Kept apart from :func:`gross_slip_mu` so that
+    the belt's capacities stay what they were.
+    """
+    return float(law.mu(KINETIC_LIMIT_SPEED_M_S))
