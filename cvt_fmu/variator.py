@@ -71,58 +71,18 @@ __all__ = [
 
 
 # -- friction laws used by the presets ----------------------------------------------------
-def _scaled_law(law, mu_level: float):
-    """The same law shape with its kinetic (gross-slip) level set to ``mu_level``."""
-    if isinstance(law, friction.ContinuousCoulomb):
-        s = mu_level / law.mu0
-        return friction.ContinuousCoulomb(mu0=mu_level, a=law.a * s, b_m_s=law.b_m_s)
-    if isinstance(law, friction.BoundaryLubrication):
-        return friction.BoundaryLubrication(
-            mu0=mu_level, f_r=law.f_r, kappa_s_m=law.kappa_s_m, lambda_s_m=law.lambda_s_m
-        )
-    if isinstance(law, friction.Stribeck):
-        s = mu_level / law.alpha0
-        return friction.Stribeck(
-            alpha0=mu_level, alpha1=law.alpha1 * s, alpha2_s_m=law.alpha2_s_m * s,
-            v0_m_s=law.v0_m_s,
-        )
-    if isinstance(law, friction.LuGre):
-        s = mu_level / law.mu_c
-        return friction.LuGre(
-            mu_c=mu_level, mu_s=law.mu_s * s, v_s_m_s=law.v_s_m_s,
-            sigma0_per_m=law.sigma0_per_m, sigma1_s_per_m=law.sigma1_s_per_m * s,
-            sigma2_s_per_m=law.sigma2_s_per_m * s,
-        )
-    raise ParameterError(f"no scaling rule for friction law {type(law).__name__}")
-
-
-DISSERTATION_BELT_LAWS = (
-    friction.APPENDIX_A_BELT_MODEL_1,
-    friction.APPENDIX_A_BELT_MODEL_2,
-    friction.TABLE_5_3_CASE_3,
-    friction.LUGRE_DEFAULT,
-)
-"""Element-pulley laws for friction_model 1-4 of the belt rig: Appendix A models 1 and 2
-(continuous Coulomb, boundary lubrication); the belt chapter has no Stribeck or LuGre case,
-so 3 and 4 take Table 5.3 case 3 and the project's LuGre preset."""
-
-DISSERTATION_CHAIN_LAWS = (
-    friction.TABLE_5_3_CASE_1,
-    friction.TABLE_5_3_CASE_2,
-    friction.TABLE_5_3_CASE_3,
-    friction.LUGRE_DEFAULT,
-)
-"""Link-pulley laws for friction_model 1-4 of the chain rig: Table 5.3 cases 1-3, then
-the project's LuGre preset."""
-
 PRODUCTION_TRACTION_MU = 0.09
 """Gross-slip traction coefficient of a production push belt or chain in CVT fluid.
 Measured traction curves of push belts saturate near 0.09-0.10 (van der Meulen et al.
 2004; Bonsen et al. 2005); 0.25 (the dissertation's level) would under-state the clamping
 forces, and with them the pump losses, by a factor of 2.8."""
 
-PRODUCTION_LAWS = tuple(_scaled_law(law, PRODUCTION_TRACTION_MU) for law in DISSERTATION_BELT_LAWS)
-"""The dissertation's belt law shapes scaled to :data:`PRODUCTION_TRACTION_MU`."""
+PRODUCTION_LAWS = tuple(
+    law.with_kinetic_level(PRODUCTION_TRACTION_MU)
+    for law in friction.FRICTION_MODEL_LAWS["belt_rig"]
+)
+"""The belt rig's law shapes for friction_model 1-4 (``friction.FRICTION_MODEL_LAWS``)
+scaled to :data:`PRODUCTION_TRACTION_MU`."""
 
 
 MAP_NAMES: dict[str, str] = {
@@ -553,7 +513,7 @@ TABLE_5_4_BELT = VariatorParameters(
     J_secondary_kgm2=0.03275,
     piston_area_primary_m2=0.0125,
     piston_area_secondary_m2=0.0070,
-    friction_laws=DISSERTATION_BELT_LAWS,
+    friction_laws=friction.FRICTION_MODEL_LAWS["belt_rig"],
     map_name="table_5_4_belt",
 )
 """The dissertation's belt rig: Table 5.4 (half sheave angle 15 degrees, centre distance
@@ -573,7 +533,7 @@ TABLE_5_1_CHAIN = ChainVariatorParameters(
     J_secondary_kgm2=3.2661,
     piston_area_primary_m2=0.0125,
     piston_area_secondary_m2=0.0070,
-    friction_laws=DISSERTATION_CHAIN_LAWS,
+    friction_laws=friction.FRICTION_MODEL_LAWS["chain_rig"],
     link_pitch_m=0.030035,
     drag_torque_Nm=0.0,
     drag_per_speed_Nm_s_rad=0.0,

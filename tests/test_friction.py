@@ -193,3 +193,18 @@ def test_kinetic_limit_is_mu0_where_the_belts_laws_still_carry_stiction_at_1_m_s
     assert fr.gross_slip_mu(fr.APPENDIX_A_BELT_MODEL_2) == pytest.approx(0.2539, abs=1e-4)
     assert fr.gross_slip_mu(fr.APPENDIX_A_BELT_MODEL_3_ELEMENT_PULLEY) == pytest.approx(
         0.2602, abs=1e-4)
+
+
+_KINETIC_LEVEL = {fr.ConstantCoulomb: "mu0", fr.ContinuousCoulomb: "mu0",
+                  fr.BoundaryLubrication: "mu0", fr.Stribeck: "alpha0", fr.LuGre: "mu_c"}
+
+
+@pytest.mark.parametrize(("name", "law"), ALL_PRESETS, ids=IDS)
+def test_with_kinetic_level_scales_the_whole_curve(name, law):
+    level = getattr(law, _KINETIC_LEVEL[type(law)])
+    scaled = law.with_kinetic_level(0.09)
+    assert getattr(scaled, _KINETIC_LEVEL[type(law)]) == 0.09
+    v = np.concatenate([[0.0], np.geomspace(1e-6, 10.0, 200)])
+    np.testing.assert_allclose(scaled.mu(v), law.mu(v) * (0.09 / level), rtol=1e-14)
+    if isinstance(law, fr.LuGre):  # the bristles: same pre-sliding stiffness per unit load
+        assert scaled.sigma0_per_m == law.sigma0_per_m

@@ -9,6 +9,8 @@ Every law holds its parameters and offers one shared signature:
     its analytic derivative d(mu)/dv [s/m]. The laws are even in ``v`` and built on
     ``|v|``, so at ``v = 0`` the two one-sided derivatives are opposite; there the
     symmetric value 0 is returned.
+``law.with_kinetic_level(mu_level)``
+    the same law shape with its kinetic (gross-slip) level set to ``mu_level``.
 
 The force acts against the sliding direction: ``F_T = -mu(v) F_N sgn(v)``, with the
 sign smoothed by :func:`smooth_sign` (eq. 2) where an ODE needs a smooth right-hand
@@ -26,7 +28,7 @@ together.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import Protocol
 
@@ -61,6 +63,8 @@ class FrictionLaw(Protocol):
 
     def dmu_dv(self, v_m_s: ArrayLike) -> np.ndarray: ...
 
+    def with_kinetic_level(self, mu_level: float) -> FrictionLaw: ...
+
 
 def _abs_and_sign(v_m_s: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     v = np.asarray(v_m_s, dtype=float)
@@ -87,6 +91,10 @@ class ConstantCoulomb:
 
     def dmu_dv(self, v_m_s: ArrayLike) -> np.ndarray:
         return np.zeros_like(np.asarray(v_m_s, dtype=float))
+
+    def with_kinetic_level(self, mu_level: float) -> ConstantCoulomb:
+        """The law at the constant level ``mu_level``."""
+        return replace(self, mu0=mu_level)
 
 
 @dataclass(frozen=True)
@@ -124,6 +132,10 @@ class ContinuousCoulomb:
     def dmu_dv(self, v_m_s: ArrayLike) -> np.ndarray:
         s, sg = _abs_and_sign(v_m_s)
         return sg * (self.mu0 - self.a) / self.b_m_s * np.exp(-s / self.b_m_s)
+
+    def with_kinetic_level(self, mu_level: float) -> ContinuousCoulomb:
+        """Saturation ``mu_level``, the offset ``a`` scaled with it, the same ``b``."""
+        return replace(self, mu0=mu_level, a=self.a * (mu_level / self.mu0))
 
 
 @dataclass(frozen=True)
@@ -174,6 +186,10 @@ class BoundaryLubrication:
         d_peak = -self.lambda_s_m * (self.f_r - 1.0) * e_l
         return sg * self.mu0 * (d_rise * peak + rise * d_peak)
 
+    def with_kinetic_level(self, mu_level: float) -> BoundaryLubrication:
+        """High-slip level ``mu_level``; ``f_r`` is a ratio and the slopes are speeds."""
+        return replace(self, mu0=mu_level)
+
 
 @dataclass(frozen=True)
 class Stribeck:
@@ -215,6 +231,13 @@ class Stribeck:
         v = np.asarray(v_m_s, dtype=float)
         gauss = np.exp(-((v / self.v0_m_s) ** 2))
         return -2.0 * self.alpha1 * v / self.v0_m_s**2 * gauss + self.alpha2_s_m * np.sign(v)
+
+    def with_kinetic_level(self, mu_level: float) -> Stribeck:
+        """Coulomb level ``alpha0 = mu_level``, the stiction and viscous terms scaled with
+        it, the same Stribeck velocity."""
+        s = mu_level / self.alpha0
+        return replace(self, alpha0=mu_level, alpha1=self.alpha1 * s,
+                       alpha2_s_m=self.alpha2_s_m * s)
 
 
 @dataclass(frozen=True)
@@ -277,6 +300,15 @@ class LuGre:
             -((v / self.v_s_m_s) ** 2)
         )
         return dg + self.sigma2_s_per_m * np.sign(v)
+
+    def with_kinetic_level(self, mu_level: float) -> LuGre:
+        """Coulomb level ``mu_c = mu_level``, ``mu_s`` and the damping and viscous
+        coefficients (per unit normal force) scaled with it; the bristle stiffness and the
+        Stribeck velocity kept."""
+        s = mu_level / self.mu_c
+        return replace(self, mu_c=mu_level, mu_s=self.mu_s * s,
+                       sigma1_s_per_m=self.sigma1_s_per_m * s,
+                       sigma2_s_per_m=self.sigma2_s_per_m * s)
 
     # -- the state-space model ---------------------------------------------------------
     def z_dot(self, z_m: ArrayLike, v_m_s: ArrayLike) -> np.ndarray:
