@@ -114,6 +114,11 @@ def signed_mu_and_slope(law_id, fp, v, lam):
     """
     m, dm = mu_and_slope(law_id, fp, abs(v))
     sg = smooth_sign(v, lam)
+    # the smoothed sign's slope in the reduced variators' order, not laws.py's
+    # 2 lam / (pi (1 + (lam v)^2)), which the oscillator used: one of the two callers had
+    # to move by rounding, and this way the powertrain demo stays bit-identical while the
+    # oscillator's orbit does too (only its tangent map, its Lyapunov exponents, moves
+    # by <= 2e-14 /s); laws.py's order would move the demo's UDDS figures by ~1e-14
     return m * sg, dm * abs(sg) + m * TWO_OVER_PI * lam / (1.0 + lam * lam * v * v)
 
 
