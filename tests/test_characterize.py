@@ -243,9 +243,10 @@ def test_spreading_the_grid_over_processes_gives_the_same_map_and_records():
     assert serial.saturated and sorted(serial.saturated) == sorted(spread.saturated)
 
 
-def test_cli_refuses_a_bad_worker_count_with_one_line(capsys):
+def test_cli_refuses_a_bad_worker_count_with_one_line(capsys, tmp_path):
     assert main(["characterize", "belt", "--workers", "0", "--no-progress",
-                 "--out", "/nonexistent/never.npz"]) == 2
+                 "--out", str(tmp_path / "never.npz")]) == 2
+    assert not (tmp_path / "never.npz").exists()
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "workers" in err[0]
 

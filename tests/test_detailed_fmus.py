@@ -82,9 +82,12 @@ def test_chain_fidelity_1_refuses_what_the_rig_cannot_honour(fmus):
     def logger(_env, _instance, status, _category, message):
         messages.append((status, message.decode()))
 
-    refused = _simulate(fmus["ChainCVT"], 0.005, 2, {"fidelity": 1, "ratio_geom_max": 1.3},
-                        logger=logger, debug_logging=True)
-    assert len(refused) < 3  # the first step was refused, with the parameters named
+    from fmpy.fmi1 import FMICallException
+
+    with pytest.raises(FMICallException) as info:  # refused as initialisation ends
+        _simulate(fmus["ChainCVT"], 0.005, 2, {"fidelity": 1, "ratio_geom_max": 1.3},
+                  logger=logger, debug_logging=True)
+    assert "fmi2ExitInitializationMode" in str(info.value) and info.value.status == 3
     assert any(s == 3 and "ratio_geom_max" in m and "1.5" in m for s, m in messages), messages
     # the same FMU runs the reduced model with that range
     assert len(_simulate(fmus["ChainCVT"], 0.005, 2, {"fidelity": 0, "ratio_geom_max": 1.3})) == 3
