@@ -30,7 +30,7 @@ import numpy as np
 
 from . import chain_kernels as ck
 from . import pulley as sferra
-from .dynamic import DynamicModel, Port
+from .dynamic import DynamicModel
 from .errors import CosimulationError, InputError, ParameterError, check_range
 from .friction import (
     TABLE_5_3_CASE_1,
@@ -46,6 +46,7 @@ from .friction import (
     law_for_friction_model,
 )
 from .results import SimulationResult
+from .variator_ports import VARIATOR_INPUTS, VARIATOR_OUTPUTS
 
 __all__ = [
     "ClearanceLaw",
@@ -1024,35 +1025,11 @@ class ChainCVT(DynamicModel):
     contacts, an estimate.
     """
 
-    INPUTS = (
-        Port("tau_in", "N.m", "torque delivered to the primary (driver) shaft", 0.0, -5e3, 5e3),
-        Port("w_out", "rad/s", "secondary (driven) shaft speed imposed by the driveline",
-             0.0, -2e3, 2e3),
-        Port("F_p", "N", "primary pulley clamping (axial) force", 8000.0, 0.0, 2e5),
-        Port("F_s", "N", "secondary pulley clamping (axial) force", 6000.0, 0.0, 2e5),
-        Port("J_in_extra", "kg.m2",
-             "inertia rigidly coupled to the primary shaft upstream (engine while locked)",
-             0.0, 0.0, 100.0),
-    )
-    OUTPUTS = (
-        Port("w_in", "rad/s", "primary shaft speed (mean over the step)"),
-        Port("tau_out", "N.m", "torque delivered by the secondary shaft (mean over the step)"),
-        Port("ratio", "1", "speed ratio w_in / w_out (ratio_geom when w_out is near 0)"),
-        Port("ratio_geom", "1", "geometric ratio r_s / r_p"),
-        Port("r_p", "m", "running radius on the primary"),
-        Port("r_s", "m", "running radius on the secondary"),
-        Port("slip", "1", "relative slip 1 - (w_out r_s)/(w_in r_p)"),
-        Port("torque_capacity", "N.m", "primary torque before gross slip at the present clamping"),
-        Port("P_loss", "W", "power lost in the variator: slip + mechanical + pump"),
-        Port("efficiency", "1",
-             "P_out / (P_in + kinetic energy released per second); 0 unless power flows out"),
-        Port("P_slip", "W", "power dissipated by sliding at the bolt-sheave contacts"),
-        Port("P_mech_loss", "W", "power dissipated in the link and sheave dampers"),
-        Port("P_pump", "W", "hydraulic pump power (not modelled here: 0)"),
-        Port("P_in", "W", "power in at the primary over the step, tau_in w_in"),
-        Port("P_out", "W", "power out at the secondary over the step"),
-        Port("E_kin", "J", "kinetic energy of links, pulleys and J_in_extra"),
-    )
+    INPUTS = VARIATOR_INPUTS  # the FMU's ports at every fidelity (variator_ports)
+    OUTPUTS = VARIATOR_OUTPUTS
+    #: the largest clamping force the multibody chain takes [N]: the range its own port
+    #: table declared before the ports became one table; it has not been run beyond it
+    MAX_CLAMPING_FORCE_N = 2.0e5
 
     def __init__(self, params: ChainCVTParameters = APPENDIX_C_CONFIGURATION, *,
                  time_step_s: float = 1e-5, initial_driver_speed_rad_s: float = 0.0) -> None:
@@ -1074,6 +1051,11 @@ class ChainCVT(DynamicModel):
 
     def advance(self, t_s: float, dt_s: float, u) -> dict[str, float]:
         x = self.check_inputs(u)
+        for name in ("F_p", "F_s"):
+            if x[name] > self.MAX_CLAMPING_FORCE_N:
+                raise InputError(
+                    f"{name} = {x[name]!r} N is above what the multibody chain takes: "
+                    f"[0, {self.MAX_CLAMPING_FORCE_N:g}] N")
         e0 = self.stepper.kinetic_energy_J(x["J_in_extra"])
         out = self.stepper.advance(dt_s, x["tau_in"], w_out_rad_s=x["w_out"], F_p_N=x["F_p"],
                                    F_s_N=x["F_s"], J_in_extra_kgm2=x["J_in_extra"])

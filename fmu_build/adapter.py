@@ -479,16 +479,29 @@ class ModelAdapter(Fmi2Slave):
         return True
 
     def _check_ports(self, model: DynamicModel) -> None:
-        """A model built for other parameters (fidelity 1) must serve this FMU's ports."""
+        """A model built for other parameters (fidelity 1) must serve this FMU's ports:
+        the same names, units and accepted input ranges as declared."""
         if type(model) is self.model_class:
             return
-        missing_out = set(self.model_class.output_names()) - set(model.output_names())
-        extra_in = set(model.input_names()) - set(self.model_class.input_names())
-        if missing_out or extra_in:
+        problems = []
+        for kind, declared, served in (("input", self.model_class.INPUTS, model.INPUTS),
+                                       ("output", self.model_class.OUTPUTS, model.OUTPUTS)):
+            have = {p.name: p for p in served}
+            for port in declared:
+                other = have.get(port.name)
+                if other is None:
+                    problems.append(f"{kind} {port.name} missing")
+                elif other.unit != port.unit:
+                    problems.append(f"{kind} {port.name} in {other.unit}, declared {port.unit}")
+                elif kind == "input" and (other.low, other.high) != (port.low, port.high):
+                    problems.append(f"input {port.name} accepts [{other.low:g}, {other.high:g}]"
+                                    f", declared [{port.low:g}, {port.high:g}]")
+            extra = sorted(set(have) - {p.name for p in declared})
+            if kind == "input" and extra:
+                problems.append(f"inputs unknown {extra}")
+        if problems:
             raise CvtFmuError(
-                f"{type(model).__name__} does not serve this FMU's ports: "
-                f"outputs missing {sorted(missing_out)}, inputs unknown {sorted(extra_in)}"
-            )
+                f"{type(model).__name__} does not serve this FMU's ports: {'; '.join(problems)}")
 
     @classmethod
     def build_model(cls, params: Any) -> DynamicModel:

@@ -427,7 +427,30 @@ def test_a_model_that_lacks_the_fmus_ports_is_refused(toy):
     slave = PartialSlave(instance_name="partial", resources=None)
     slave.exit_initialization_mode()
     assert slave.do_step(0.0, 0.01) is False
-    assert any("outputs missing ['P']" in m for m in logged(slave))
+    assert any("output P missing" in m for m in logged(slave))
+
+
+@pytest.mark.parametrize(("change", "expected"), [
+    ({"unit": "rpm"}, "input tau in rpm, declared N.m"),
+    ({"high": 50.0}, "input tau accepts [-100, 50], declared [-100, 100]"),
+])
+def test_a_model_whose_ports_differ_in_unit_or_range_is_refused(toy, change, expected):
+    """The FMU declares one port table; a model behind it at another fidelity must
+    serve exactly that table, not names alone."""
+    import dataclasses as dc
+
+    class Retyped(toy.Spin):
+        INPUTS = (dc.replace(toy.Spin.INPUTS[0], **change),)
+
+    class RetypedSlave(toy.CvtFmuToySpin):
+        @classmethod
+        def build_model(cls, params):
+            return Retyped(params)
+
+    slave = RetypedSlave(instance_name="retyped", resources=None)
+    slave.exit_initialization_mode()
+    assert slave.do_step(0.0, 0.01) is False
+    assert any(expected in m for m in logged(slave)), logged(slave)
 
 
 @pytest.mark.parametrize("dt", [0.0, -0.01, math.nan, math.inf, 1e300, 10.5])
