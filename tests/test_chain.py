@@ -10,7 +10,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from cvt_fmu import chain_kernels as ck
 from cvt_fmu.chain import (
     APPENDIX_C_CONFIGURATION,
     CASE_LOAD_TORQUE_NM,
@@ -27,6 +26,7 @@ from cvt_fmu.chain import (
     simulate_chain,
     wrap_passages,
 )
+from cvt_fmu.chain import kernels as ck
 from cvt_fmu.errors import InputError, ParameterError
 from cvt_fmu.friction import (
     LUGRE_DEFAULT,

@@ -34,7 +34,7 @@ def imported_top_level_names(path: Path) -> set[str]:
 
 
 def test_there_are_physics_modules_to_check():
-    assert PACKAGE / "chain.py" in PHYSICS_MODULES
+    assert PACKAGE / "chain" / "kernels.py" in PHYSICS_MODULES
     assert PACKAGE / "friction" / "laws.py" in PHYSICS_MODULES
 
 

@@ -2,7 +2,7 @@ r"""The compiled hot loop of the planar multibody chain CVT (section 3.4, eqs. 7
 
 Everything here is plain float math over numpy arrays, compiled with
 ``numba.njit(cache=True)`` so that a second process loads the machine code from the
-cache instead of compiling it again. :mod:`cvt_fmu.chain` packs the parameter
+cache instead of compiling it again. :mod:`cvt_fmu.chain.packing` packs the parameter
 dataclasses into the flat arrays these functions take; the index constants below
 name the slots.
 
@@ -27,9 +27,9 @@ import math
 import numpy as np
 from numba import njit
 
-from . import pulley as _pulley
-from .friction import kernels as _fk
-from .friction.ids import LAW_LUGRE, LUGRE_SIGMA0, LUGRE_SIGMA1, LUGRE_SIGMA2
+from .. import pulley as _pulley
+from ..friction import kernels as _fk
+from ..friction.ids import LAW_LUGRE, LUGRE_SIGMA0, LUGRE_SIGMA1, LUGRE_SIGMA2
 
 # -- parameter vector slots --------------------------------------------------------------
 P_MASS = 0  # link mass [kg]
