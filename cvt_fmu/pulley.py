@@ -1,4 +1,5 @@
-r"""Pulley sheave deformation after Sferra et al., Srivastava (2006) eqs. 18-23.
+r"""The pulley: sheave deformation after Sferra et al. (Srivastava 2006, eqs. 18-23) and
+the torque a clamped pulley carries at gross slip (:func:`torque_capacity_Nm`).
 
 The clamping forces bend the conical sheaves open: the half-sheave (groove) angle
 varies sinusoidally around the wrap and the belt, axially rigid, sits at a radius
@@ -47,6 +48,7 @@ __all__ = [
     "deformation_amplitude_rate_rad_s",
     "wedge_centre_rad",
     "wedge_centre_rate_rad_s",
+    "torque_capacity_Nm",
     "radius_sensitivity",
     "deformed_pitch_radius_m",
     "deformed_pitch_radius_exact_m",
@@ -143,6 +145,32 @@ def wedge_centre_rate_rad_s(
     """Time derivative of :func:`wedge_centre_rad` [rad/s]."""
     ratio = r_m / r_other_m
     return math.pi / 3.0 * ratio * (r_dot_m_s / r_m - r_other_dot_m_s / r_other_m)
+
+
+def torque_capacity_Nm(
+    clamping_force_N: float, radius_m: float, mu: float, half_sheave_angle_rad: float
+) -> float:
+    """Torque a pulley clamped with ``F`` carries at radius ``r`` in gross slip [N.m].
+
+    ``T = 2 mu F r / cos(beta)``: the belt presses on both sheaves with the normal force
+    ``F / cos(beta)`` each (no friction in the axial balance at gross slip, where the
+    friction is tangential), and each sheave carries ``mu N`` at radius ``r``. It is the
+    steady limit of eqs. 28-29: with the element sliding purely tangentially (``psi =
+    -pi/2``, so ``beta_s = 0``) and no radial motion, eq. 29 gives ``2 N_dot alpha /
+    theta_dot = tau / (mu R)`` and eq. 28 ``F_z = tau cos(beta) / (2 mu R)``.
+
+    Parameters
+    ----------
+    clamping_force_N
+        Axial clamping force ``F`` [N].
+    radius_m
+        Running radius ``r`` [m].
+    mu
+        Friction coefficient at gross slip [-].
+    half_sheave_angle_rad
+        Half sheave angle ``beta`` [rad].
+    """
+    return 2.0 * mu * clamping_force_N * radius_m / math.cos(half_sheave_angle_rad)
 
 
 def radius_sensitivity(beta0_rad: float) -> float:

@@ -39,6 +39,23 @@ def test_linearised_eq22_matches_exact_eq19_to_second_order(delta):
         assert abs(exact - linear) / r < 50.0 * delta**2
 
 
+def test_torque_capacity_is_2_mu_F_r_over_cos_beta():
+    assert pulley.torque_capacity_Nm(10e3, 0.05, 0.1, 0.0) == pytest.approx(100.0)
+    assert pulley.torque_capacity_Nm(10e3, 0.05, 0.1, math.radians(60)) == pytest.approx(200.0)
+    # linear in the clamping force: doubling it doubles the capacity
+    c1 = pulley.torque_capacity_Nm(10000.0, 0.08, 0.25, BETA0)
+    assert c1 == pytest.approx(2 * 0.25 * 10000.0 * 0.08 / math.cos(BETA0))
+    assert pulley.torque_capacity_Nm(20000.0, 0.08, 0.25, BETA0) == pytest.approx(2 * c1)
+
+
+def test_compiled_capacity_is_the_readable_one_to_the_last_bit():
+    # the variator kernels compile it with beta from their constants
+    f = numba.njit(pulley.torque_capacity_Nm)
+    for beta in (math.radians(11.0), BETA0, 0.3, 0.61):
+        for force, r in ((1.0, 0.03), (2.5e4, 0.0762), (7.5e3, 0.1143)):
+            assert f(force, r, 0.09, beta) == pulley.torque_capacity_Nm(force, r, 0.09, beta)
+
+
 def test_appendix_a_const1_is_twice_k():
     const1 = (1 + math.cos(BETA0) ** 2) / (math.sin(BETA0) * math.cos(BETA0))
     assert pulley.radius_sensitivity(BETA0) == pytest.approx(const1 / 2)
