@@ -45,6 +45,7 @@ from cvt_fmu.chain import (
     link_passing_frequency_Hz,
     simulate_chain,
 )
+from cvt_fmu.pulley import torque_capacity_Nm
 from cvt_fmu.variator import (
     TABLE_5_1_CHAIN,
     TABLE_5_4_BELT,
@@ -53,7 +54,6 @@ from cvt_fmu.variator import (
     gross_slip_mu,
     radii_from_ratio,
     shipped_map,
-    torque_capacity_Nm,
 )
 
 CHAIN_POINTS = [(0.75, 0.3, 5.0e3), (0.95, 0.5, 6.0e3), (1.19, 0.7, 7.0e3), (1.5, 0.3, 5.2e3),

@@ -61,6 +61,12 @@ from .belt_params import (
     InletForces,
 )
 from .errors import ParameterError, check_range
+from .geometry import (
+    open_belt_length_m,
+    primary_radius_m,
+    primary_wrap_rate_rad_s,
+    wrap_angles_rad,
+)
 from .results import SimulationResult
 
 __all__ = [
@@ -75,9 +81,6 @@ __all__ = [
     "solve_inlet_forces",
     "OperatingPoint",
     "operating_point",
-    "steady_torque_capacity_Nm",
-    "belt_length_m",
-    "wrap_angles_rad",
     "SIGNAL_UNITS",
 ]
 
@@ -166,23 +169,6 @@ def default_friction(model: BeltModel) -> tuple[object, object]:
     if model == 3:
         return fr.APPENDIX_A_BELT_MODEL_3_ELEMENT_PULLEY, fr.APPENDIX_A_BELT_MODEL_3_BAND_ELEMENT
     raise ParameterError(f"model = {model!r} is not one of the belt models 1, 2, 3")
-
-
-def wrap_angles_rad(r_m: float, r2_m: float, centre_distance_m: float) -> tuple[float, float]:
-    """Wrap angles ``(alpha, alpha')`` on driver and driven [rad], eq. 11."""
-    eps = math.asin((r2_m - r_m) / centre_distance_m)
-    return math.pi - 2.0 * eps, math.pi + 2.0 * eps
-
-
-def belt_length_m(r_m: float, r2_m: float, centre_distance_m: float) -> float:
-    """Open-belt length ``alpha r + alpha' r' + 2 d cos(eps)`` [m], eq. 10 with phi = 0.
-
-    Its time derivative is exactly ``alpha r_dot + alpha' r'_dot`` (eq. 31): the
-    terms in the rates of the wrap angles cancel the one of the free spans.
-    """
-    a1, a2 = wrap_angles_rad(r_m, r2_m, centre_distance_m)
-    eps = math.asin((r2_m - r_m) / centre_distance_m)
-    return a1 * r_m + a2 * r2_m + 2.0 * centre_distance_m * math.cos(eps)
 
 
 def _unilateral_rate(force: float, rate: float, eps: float) -> float:
@@ -313,7 +299,6 @@ class _BeltRhs:
         w = p.driver_speed_rad_s
         d = p.centre_distance_m
         alpha, alpha2 = wrap_angles_rad(r, r2, d)
-        cos_eps = math.sqrt(1.0 - ((r2 - r) / d) ** 2)
         r2_dot = -alpha * r_dot / alpha2  # eq. 31
 
         # driver (eqs. 29, 30, 32, 33 or 50, 52)
@@ -359,7 +344,7 @@ class _BeltRhs:
         dy[_T], dy[_Q], dy[_F], dy[_N] = t_dot, q_dot, f_dot, n_dot
 
         # driven radius from the belt length (eq. 31 and its derivative)
-        alpha_dot = -2.0 * (r2_dot - r_dot) / (d * cos_eps)
+        alpha_dot = primary_wrap_rate_rad_s(r, r2, r_dot, r2_dot, d)
         r2_ddot = (-(alpha_dot * r_dot + alpha * r_ddot) / alpha2
                    - alpha * r_dot * alpha_dot / alpha2**2)
         sh2 = self.sheave(r2, r2_dot, th2, th2_dot, p.load_torque_Nm, r, r_dot, 1)
@@ -454,7 +439,7 @@ class _BeltRhs:
             "accel2_centripetal_m_s2": big_r2 * self.omega2_0**2,
             "driven_belt_torque_Nm": belt_torque2,
             "driver_torque_residual_Nm": torque_residual,
-            "belt_length_m": belt_length_m(r, r2, d),
+            "belt_length_m": open_belt_length_m(r, r2, d),
         }
         return dy, out
 
@@ -835,17 +820,6 @@ def solve_inlet_forces(
 
 
 # -- for the reduced-order variator ----------------------------------------------------------
-def steady_torque_capacity_Nm(clamping_force_N: float, radius_m: float, mu: float,
-                              half_sheave_rad: float) -> float:
-    """Torque a pulley carries in steady gross slip, ``2 mu F_z R / cos(beta)`` [N.m].
-
-    The steady limit of eqs. 28-29: with the element sliding purely tangentially
-    (``psi = -pi/2``, so ``beta_s = 0``) and no radial motion, eq. 29 gives
-    ``2 N_dot alpha / theta_dot = tau / (mu R)`` and eq. 28 ``F_z = tau cos(beta)/(2 mu R)``.
-    """
-    return 2.0 * mu * clamping_force_N * radius_m / math.cos(half_sheave_rad)
-
-
 @dataclass(frozen=True)
 class OperatingPoint:
     """Pass averages of the transient model at one ratio and torque (approximate).
@@ -865,7 +839,7 @@ class OperatingPoint:
     slip
         ``1 - (omega' r') / (omega r)`` from pass-mean speeds and rigid-sheave radii [-].
     torque_capacity_Nm
-        :func:`steady_torque_capacity_Nm` of the driven pulley at ``clamping_force_N``
+        :func:`cvt_fmu.pulley.torque_capacity_Nm` of the driven pulley at ``clamping_force_N``
         (element-pulley ``mu`` at its gross-slip level) [N.m].
     completed
         Whether the pass reached an exit (the averages are over what was simulated).
@@ -881,13 +855,6 @@ class OperatingPoint:
     slip: float
     torque_capacity_Nm: float
     completed: bool
-
-
-def _radii_for_ratio(ratio: float, length_m: float, d_m: float) -> tuple[float, float]:
-    from scipy.optimize import brentq
-
-    r = brentq(lambda x: belt_length_m(x, ratio * x, d_m) - length_m, 1e-3, length_m / 4)
-    return r, ratio * r
 
 
 def operating_point(
@@ -918,8 +885,9 @@ def operating_point(
     check_range("torque_in_Nm", torque_in_Nm, low=0.0, high=5000.0, unit="N.m")
     check_range("clamping_force_N", clamping_force_N, low=0.0, high=1e6, unit="N")
     ic = APPENDIX_A_INITIAL_CONDITIONS
-    length = belt_length_m(ic.r_m, ic.r2_m, params.centre_distance_m)
-    r, r2 = _radii_for_ratio(ratio, length, params.centre_distance_m)
+    length = open_belt_length_m(ic.r_m, ic.r2_m, params.centre_distance_m)
+    r = primary_radius_m(ratio, length, params.centre_distance_m)
+    r2 = ratio * r
     band_gap = ic.band_r_m - ic.r_m
     initial = _replace(ic, r_m=r, r2_m=r2, band_r_m=r + band_gap, band_r2_m=r2 + band_gap)
     load = ratio * torque_in_Nm if load_torque_Nm is None else load_torque_Nm
@@ -942,7 +910,7 @@ def operating_point(
     slip = 1.0 - mean("omega2_rad_s") * mean("r2_m") / (p.driver_speed_rad_s * mean("r_m"))
     element_law, _ = default_friction(model)
     mu_gross = fr.kinetic_limit_mu(element_law)
-    capacity = steady_torque_capacity_Nm(clamping_force_N, r2, mu_gross, p.half_sheave_rad)
+    capacity = pulley.torque_capacity_Nm(clamping_force_N, r2, mu_gross, p.half_sheave_rad)
     transmitted = float(_mean_driven_torque(passed, load))
     return OperatingPoint(ratio, torque_in_Nm, load, transmitted, fp, fs,
                           fp / fs if fs != 0 else math.inf, slip, capacity, passed.completed)

@@ -31,7 +31,8 @@ arc. With ``F_t / F_l = exp(e alpha)`` (the same ``alpha`` on both wraps) and
     \qquad
     F_s = \tfrac{1}{2}\cot\beta\,\bigl[F_l (\varphi_s - \alpha) + (F_t - F_l)/e\bigr],
 
-with the wrap angles ``phi_p = pi - 2 asin((r_s - r_p)/a)``, ``phi_s = 2 pi - phi_p``.
+with the wrap angles ``phi_p = pi - 2 asin((r_s - r_p)/a)``, ``phi_s = 2 pi - phi_p``
+(:func:`cvt_fmu.geometry.wrap_angles_rad`).
 Given ``F_s`` and the torque, the second equation fixes ``F_l`` (one root in
 ``alpha <= phi_s``), the first gives the primary force and ``kappa = F_p / F_s``. The
 result depends on the ratio and ``lambda = T / (2 mu F_s r_p / cos beta)`` only: the
@@ -68,6 +69,7 @@ from scipy.optimize import brentq, minimize_scalar
 from . import pulley
 from .errors import check_range
 from .friction import gross_slip_mu
+from .geometry import wrap_angles_rad
 from .variator import VariatorParameters, radii_from_ratio
 
 __all__ = [
@@ -110,9 +112,10 @@ class SteadyWrap:
 
 
 def _wraps(ratio_geom: float, params: VariatorParameters) -> tuple[float, float, float]:
+    """``(r_p, phi_p, phi_s)`` at a ratio: the running radius and the wrap angles."""
     r_p, r_s = radii_from_ratio(ratio_geom, params)
-    phi_p = math.pi - 2.0 * math.asin((r_s - r_p) / params.centre_distance_m)
-    return r_p, phi_p, 2.0 * math.pi - phi_p
+    phi_p, phi_s = wrap_angles_rad(r_p, r_s, params.centre_distance_m)
+    return r_p, phi_p, phi_s
 
 
 def max_torque_ratio(ratio_geom: float, params: VariatorParameters) -> float:
@@ -211,7 +214,7 @@ def deflection_amplitude_rad(F_ax_N: float, r_m: float, r_other_m: float,
     matters, and that is set by the shape of the deflection, not its size.
     """
     mu = gross_slip_mu(params.friction_law)
-    tau = 2.0 * mu * abs(F_ax_N) * r_m / math.cos(params.half_sheave_angle_rad)
+    tau = pulley.torque_capacity_Nm(abs(F_ax_N), r_m, mu, params.half_sheave_angle_rad)
     return pulley.deformation_amplitude_rad(tau, r_m, r_other_m)
 
 
@@ -386,7 +389,7 @@ def _deflected_solve(ratio_geom, torque_ratio, F_s_N, params, delta_p, delta_s, 
     r_s = ratio_geom * r_p
     wp = _deflected_wrap(r_p, r_s, phi_p, delta_p, beta0, mu, n_grid)
     ws = _deflected_wrap(r_s, r_p, phi_s, delta_s, beta0, mu, n_grid)
-    t_unit = 2.0 * mu * F_s_N * r_p / math.cos(beta0)  # lambda = 1
+    t_unit = pulley.torque_capacity_Nm(F_s_N, r_p, mu, beta0)  # lambda = 1
 
     def state(ln_rho):
         """F_t / F_l = rho: the driven wrap turns F_l into F_t, the driver F_t into F_l."""

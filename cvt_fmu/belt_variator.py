@@ -48,6 +48,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from . import geometry as _geo
 from . import pulley
 from . import variator_kernels as _k
 from .dynamic import DynamicModel, Port
@@ -70,13 +71,13 @@ __all__ = [
     "PUSH_BELT_2X12_RINGS",
     "DetailedBeltVariator",
     "WrapProfile",
-    "wrap_angles_rad",
 ]
 
 _deformed_radius = njit(cache=True)(pulley.deformed_pitch_radius_m)
 _sheave_angle = njit(cache=True)(pulley.half_sheave_angle_rad)
 _amplitude = njit(cache=True)(pulley.deformation_amplitude_rad)
 _wedge_centre = njit(cache=True)(pulley.wedge_centre_rad)
+_radius_sensitivity = njit(cache=True)(pulley.radius_sensitivity)
 
 
 @dataclass(frozen=True)
@@ -117,12 +118,6 @@ dimensions), ``EA = 24 x 0.185e-3 x 9e-3 m2 x 200 GPa = 8.0e6 N``. 16 segments p
 and 2.5 ms sub-steps are the project's choice (docs/fidelity.md: convergence)."""
 
 
-def wrap_angles_rad(r_p_m: float, r_s_m: float, centre_distance_m: float) -> tuple[float, float]:
-    """Wrap angles of an open belt on the primary and the secondary [rad]."""
-    phi = math.asin((r_s_m - r_p_m) / centre_distance_m)
-    return math.pi - 2.0 * phi, math.pi + 2.0 * phi
-
-
 MAX_RADIUS_VARIATION = 0.1
 """Largest relative running-radius variation ``Delta K`` the deformation may reach [-]
 (Sferra's eq. 20 is a linear fit; at 10 % it is far outside the torques it was fitted at)."""
@@ -138,7 +133,7 @@ def _fill_geometry(geo, r, r_other, torque, phi, beta0, deform):
     dth = phi / n
     delta = _amplitude(torque, r, r_other) if deform else 0.0
     theta_c = _wedge_centre(r, r_other)
-    k_sens = (1.0 + math.cos(beta0) ** 2) / math.sin(2.0 * beta0)
+    k_sens = _radius_sensitivity(beta0)
     # eq. 20 is linear in the torque; past a 10 % radius variation (a torque many times
     # a car's) it would fold the groove shut: clamp it there
     delta = min(delta, MAX_RADIUS_VARIATION / k_sens)
@@ -294,8 +289,7 @@ def _advance(state, c, law, wrap, axes, kap, use_map, mu_shift, geo_p, geo_s, ta
         q_act = _k.shift(state, c, h, tau_in, F_p, F_s, mu_shift, use_map, axes, kap)
         r_p = state[5]
         r_s = state[1] * r_p
-        phi_v = math.asin((r_s - r_p) / a_dist)
-        phi_p, phi_s = math.pi - 2.0 * phi_v, math.pi + 2.0 * phi_v
+        phi_p, phi_s = _geo.wrap_angles_rad(r_p, r_s, a_dist)
         torque_p = state[3]
         dth_p = _fill_geometry(geo_p, r_p, r_s, torque_p, phi_p, beta0, deform)
         dth_s = _fill_geometry(geo_s, r_s, r_p, torque_p * r_s / r_p, phi_s, beta0, deform)
@@ -520,7 +514,7 @@ class DetailedBeltVariator(DynamicModel):
         st = self._state
         r_p = st[5]
         r_s = st[1] * r_p
-        phi_p, phi_s = wrap_angles_rad(r_p, r_s, self.params.centre_distance_m)
+        phi_p, phi_s = _geo.wrap_angles_rad(r_p, r_s, self.params.centre_distance_m)
         beta0, deform = self.params.half_sheave_angle_rad, self.wrap.pulley_deformation
         dth_p = _fill_geometry(self._geo_p, r_p, r_s, st[3], phi_p, beta0, deform)
         dth_s = _fill_geometry(self._geo_s, r_s, r_p, st[3] * r_s / r_p, phi_s, beta0, deform)

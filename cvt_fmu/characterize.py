@@ -41,6 +41,7 @@ from scipy.optimize import brentq
 
 from .errors import ParameterError, check_range
 from .friction import gross_slip_mu
+from .pulley import torque_capacity_Nm
 from .variator import (
     COMPACT_CAR_CHAIN,
     COMPACT_CAR_PUSH_BELT,
@@ -50,7 +51,6 @@ from .variator import (
     VariatorParameters,
     radii_from_ratio,
     thrust_ratio_literature,
-    torque_capacity_Nm,
 )
 
 __all__ = [

@@ -75,6 +75,7 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
+from . import geometry as _geo
 from . import variator_kernels as _k
 from .dynamic import DynamicModel, Port
 from .engine import (
@@ -350,12 +351,12 @@ def controller_step(buf, throttle, v, w_p, w_s, w_e, tau_e, ratio_meas, dt):
     tau_shaft, tau_est = _torque_estimates(k, sr, tr, w_p, w_e, w_s, tau_e, ratio,
                                            (cmd - cmd_prev) / dt)
     length, centre = c[_k.C_LENGTH], c[_k.C_CENTRE]
-    r_p = _k.primary_radius(ratio, length, centre)  # one radius per ratio and step
+    r_p = _geo.primary_radius_m(ratio, length, centre)  # one radius per ratio and step
     f_s = _secondary_force(k, c, use_map, axes, kap, cap, tau_est, ratio, r_p)
     # primary force: the hold force at the predicted ratio minus the PI correction
     ratio = _predicted_ratio(st, k, c, use_map, axes, kap, cap, ratio, r_p, tau_shaft,
                              abs(w_p), dt)
-    r_p = _k.primary_radius(ratio, length, centre)
+    r_p = _geo.primary_radius_m(ratio, length, centre)
     f_hold = _k.primary_force_to_hold(ratio, r_p, tau_shaft, f_s, c, use_map, axes, kap, cap)
     error = cmd - ratio
     gain = 1.0 / (k[K_T_SHIFT] * c[_k.C_K_SHIFT] * max(abs(w_p), k[K_W_FLOOR]))
@@ -452,7 +453,7 @@ class CVTController(DynamicModel):
         c, use_map, axes, kap, cap = self._parts[2:7]
         ratio_max = p.variator.ratio_geom_max
         f_s = p.F_s_min_N
-        r_p = _k.primary_radius(ratio_max, c[_k.C_LENGTH], c[_k.C_CENTRE])
+        r_p = _geo.primary_radius_m(ratio_max, c[_k.C_LENGTH], c[_k.C_CENTRE])
         f_p = _k.primary_force_to_hold(ratio_max, r_p, 0.0, f_s, c, use_map, axes, kap, cap)
         w_target = p.engine.min_line_speed_rad_s
         self._buffer[:N_STATE] = (0.0, ratio_max, w_target,
@@ -482,14 +483,14 @@ class CVTController(DynamicModel):
     def secondary_force_N(self, tau_primary_Nm: float, ratio: float) -> float:
         """Safety factor x slip-limit force for the torque, within the force limits."""
         c = self._parts[2]
-        r_p = _k.primary_radius(float(ratio), c[_k.C_LENGTH], c[_k.C_CENTRE])
+        r_p = _geo.primary_radius_m(float(ratio), c[_k.C_LENGTH], c[_k.C_CENTRE])
         return float(_secondary_force(*self._parts[1:7], float(tau_primary_Nm), float(ratio),
                                       r_p))
 
     def primary_slip_force_N(self, tau_primary_Nm: float, ratio: float) -> float:
         """Primary clamping at which the primary pulley itself is at the slip limit [N]."""
         c = self._parts[2]
-        r_p = _k.primary_radius(float(ratio), c[_k.C_LENGTH], c[_k.C_CENTRE])
+        r_p = _geo.primary_radius_m(float(ratio), c[_k.C_LENGTH], c[_k.C_CENTRE])
         return float(_primary_slip_force(c, float(tau_primary_Nm), r_p))
 
     def primary_torque_estimates_Nm(self, u: Mapping[str, float], ratio: float,

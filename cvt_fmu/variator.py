@@ -17,11 +17,12 @@ reported separately: slip, mechanical (torque and speed dependent) and the hydra
 pump power for the clamping pressures.
 
 This module is the one place the relations the controller needs live:
-:func:`radii_from_ratio`, :func:`torque_capacity_Nm`,
+:func:`radii_from_ratio` (over :func:`cvt_fmu.geometry.primary_radius_m`),
 :func:`clamping_force_for_torque_N`, :func:`primary_force_to_hold_N`,
 :func:`shift_flow_available_m3_s` and :func:`shift_rate_limits_per_s` (range-checked
 wrappers over their compiled forms in :mod:`cvt_fmu.variator_kernels`, which the
-controller's step calls directly).
+controller's step calls directly); the capacity formula is
+:func:`cvt_fmu.pulley.torque_capacity_Nm`.
 docs/system-model.md describes the model, its sources and its choices.
 """
 
@@ -36,6 +37,7 @@ from typing import ClassVar, Literal
 import numpy as np
 
 from . import friction
+from . import geometry as _geo
 from . import variator_kernels as _k
 from .dynamic import DynamicModel, Port
 from .errors import ParameterError, check_range
@@ -58,9 +60,7 @@ __all__ = [
     "TABLE_5_1_CHAIN",
     "PRESETS",
     "preset",
-    "belt_length_m",
     "radii_from_ratio",
-    "torque_capacity_Nm",
     "capacity_mu",
     "gross_slip_mu",
     "thrust_ratio_literature",
@@ -261,25 +261,13 @@ class ChainVariatorParameters(VariatorParameters):
 
 
 # -- geometry -----------------------------------------------------------------------------
-def belt_length_m(r_p_m: float, r_s_m: float, centre_distance_m: float) -> float:
-    """Pitch length of an open belt drive with running radii ``r_p``, ``r_s`` [m].
-
-    ``L = 2 a cos(phi) + pi (r_p + r_s) + 2 phi (r_s - r_p)``, ``sin(phi) = (r_s - r_p)/a``
-    (the constant-length constraint the detailed belt model uses between its pulleys).
-    """
-    phi = math.asin((r_s_m - r_p_m) / centre_distance_m)
-    return (
-        2.0 * centre_distance_m * math.cos(phi)
-        + math.pi * (r_p_m + r_s_m)
-        + 2.0 * phi * (r_s_m - r_p_m)
-    )
-
-
 def radii_from_ratio(ratio_geom: float, params: VariatorParameters) -> tuple[float, float]:
     """Running radii ``(r_p_m, r_s_m)`` at geometric ratio ``r_s / r_p``.
 
-    Solves the constant-length constraint (:func:`belt_length_m`) for ``r_p`` by Newton's
-    method (it converges in 3-5 iterations; ``L`` is monotone in ``r_p`` at fixed ratio).
+    Solves the constant-length constraint (:func:`cvt_fmu.geometry.open_belt_length_m`)
+    for ``r_p`` by Newton's method (:func:`cvt_fmu.geometry.primary_radius_m`, the solve
+    the kernels compile: it converges in 3-5 iterations; ``L`` is monotone in ``r_p`` at
+    fixed ratio).
 
     Parameters
     ----------
@@ -289,7 +277,7 @@ def radii_from_ratio(ratio_geom: float, params: VariatorParameters) -> tuple[flo
         Supplies ``belt_length_m`` and ``centre_distance_m``.
     """
     check_range("ratio_geom", ratio_geom, low=0.0, low_inclusive=False)
-    r_p = _k.primary_radius(ratio_geom, params.belt_length_m, params.centre_distance_m)
+    r_p = _geo.primary_radius_m(ratio_geom, params.belt_length_m, params.centre_distance_m)
     return r_p, ratio_geom * r_p
 
 
@@ -317,31 +305,11 @@ def fitted_ratio_and_radius(
     """
     ratio = min(max(float(ratio_geom), params.ratio_geom_min), params.ratio_geom_max)
     r_p = float(r_p_m)
-    length = belt_length_m(r_p, ratio * r_p, params.centre_distance_m) if r_p > 0 else 0.0
+    length = (_geo.open_belt_length_m(r_p, ratio * r_p, params.centre_distance_m)
+              if r_p > 0 else 0.0)
     if ratio != ratio_geom or abs(length - params.belt_length_m) > 1e-12 * params.belt_length_m:
         return ratio, radii_from_ratio(ratio, params)[0]
     return None
-
-
-def torque_capacity_Nm(F_N: float, r_m: float, mu: float, beta_rad: float) -> float:
-    """Torque a pulley clamped with ``F_N`` transmits at radius ``r_m`` before gross slip.
-
-    ``T = 2 mu F r / cos(beta)``: the belt presses on both sheaves with normal force
-    ``F / cos(beta)`` each (no friction in the axial balance at gross slip, where the
-    friction is tangential), and each sheave carries ``mu N`` at radius ``r``.
-
-    Parameters
-    ----------
-    F_N
-        Axial clamping force [N].
-    r_m
-        Running radius [m].
-    mu
-        Friction coefficient at gross slip [-].
-    beta_rad
-        Sheave half angle [rad].
-    """
-    return 2.0 * mu * F_N * r_m / math.cos(beta_rad)
 
 
 def thrust_ratio_literature(ratio_geom: float, torque_ratio: float) -> float:
@@ -467,7 +435,7 @@ def _helper_arrays(params: VariatorParameters) -> tuple:
 # -- presets -------------------------------------------------------------------------------
 COMPACT_CAR_PUSH_BELT = VariatorParameters(
     centre_distance_m=0.160,
-    belt_length_m=belt_length_m(0.0300, 0.0300 * 2.40, 0.160),
+    belt_length_m=_geo.open_belt_length_m(0.0300, 0.0300 * 2.40, 0.160),
     ratio_geom_min=0.41,
     ratio_geom_max=2.40,
     half_sheave_angle_rad=math.radians(11.0),
@@ -488,7 +456,7 @@ class values from published descriptions, not a drawing of one unit."""
 
 COMPACT_CAR_CHAIN = ChainVariatorParameters(
     centre_distance_m=0.171,
-    belt_length_m=belt_length_m(0.0330, 0.0330 * 2.40, 0.171),
+    belt_length_m=_geo.open_belt_length_m(0.0330, 0.0330 * 2.40, 0.171),
     ratio_geom_min=0.40,
     ratio_geom_max=2.40,
     half_sheave_angle_rad=math.radians(11.0),
@@ -506,7 +474,7 @@ larger than the belt units above). Class values, not a drawing of one unit."""
 
 TABLE_5_4_BELT = VariatorParameters(
     centre_distance_m=0.5,
-    belt_length_m=belt_length_m(3.0 * 0.0254, 4.5 * 0.0254, 0.5),
+    belt_length_m=_geo.open_belt_length_m(3.0 * 0.0254, 4.5 * 0.0254, 0.5),
     ratio_geom_min=0.5,
     ratio_geom_max=2.0,
     half_sheave_angle_rad=math.radians(15.0),
@@ -526,7 +494,7 @@ not in the dissertation: project choices."""
 
 TABLE_5_1_CHAIN = ChainVariatorParameters(
     centre_distance_m=0.5,
-    belt_length_m=belt_length_m(0.0762, 0.1143, 0.5),
+    belt_length_m=_geo.open_belt_length_m(0.0762, 0.1143, 0.5),
     ratio_geom_min=0.5,
     ratio_geom_max=2.0,
     half_sheave_angle_rad=math.radians(15.0),
@@ -720,6 +688,7 @@ def kernel_constants(params: VariatorParameters) -> np.ndarray:
     c[_k.C_Q_VALVE] = p.shift_flow_max_m3_s
     c[_k.C_LUBE] = p.lubrication_flow_m3_s
     c[_k.C_SUBSTEPS] = p.substeps
+    c[_k.C_BETA] = p.half_sheave_angle_rad
     return c
 
 

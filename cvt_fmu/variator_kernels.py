@@ -11,7 +11,7 @@ Array layouts
 -------------
 state (6): w_in at the end of the last step, ratio_geom, previous w_out, last belt torque,
     started flag, r_p.
-consts (22): see ``C_*`` below.
+consts (24): see ``C_*`` below.
 law (7): the friction law as ``cvt_fmu.friction.law_array`` packs it (kernel id, then its
     parameters), evaluated by ``cvt_fmu.friction.kernels``.
 axes (9): for ln(ratio), torque ratio, clamping force: first value, spacing, count.
@@ -25,6 +25,8 @@ import math
 import numpy as np
 from numba import njit
 
+from . import geometry as _geo
+from . import pulley
 from .friction import kernels as _fk
 from .friction.packing import LAW_ARRAY_SIZE
 
@@ -32,8 +34,8 @@ from .friction.packing import LAW_ARRAY_SIZE
 C_J_P, C_J_S, C_COS_BETA, C_TWO_TAN_BETA, C_K_SHIFT, C_I_MIN, C_I_MAX = range(7)
 C_LENGTH, C_CENTRE, C_A_P, C_A_S, C_LEAK, C_PUMP_PER_RAD, C_ETA = range(7, 14)
 C_DRAG, C_DRAG_W, C_TORQUE_LOSS, C_SIGN_LAMBDA, C_MU_CAP, C_SUBSTEPS = range(14, 20)
-C_MU_GROSS, C_Q_VALVE, C_LUBE = 20, 21, 22
-N_CONSTS = 23
+C_MU_GROSS, C_Q_VALVE, C_LUBE, C_BETA = 20, 21, 22, 23
+N_CONSTS = 24
 
 # outputs layout
 (O_W_IN, O_TAU_OUT, O_RATIO, O_RATIO_GEOM, O_R_P, O_R_S, O_SLIP, O_CAPACITY, O_P_LOSS,
@@ -47,6 +49,9 @@ V_REF_M_S = 0.01
 """Pitch speed below which ``slip`` is referred to this speed instead of ``w_in r_p``."""
 W_RATIO_MIN_RAD_S = 0.1
 """Secondary speed below which ``ratio`` (w_in / w_out) reports ``ratio_geom``."""
+
+
+_torque_capacity = njit(cache=True)(pulley.torque_capacity_Nm)
 
 
 @njit(cache=True)
@@ -97,29 +102,6 @@ def map_capacity(ratio_geom, force_N, axes, cap):
 
 
 @njit(cache=True)
-def radius_newton(ratio, length, a, r_p):
-    """Primary radius at ``ratio`` for belt length ``length`` and centre distance ``a``,
-    by Newton's method from the guess ``r_p`` (the belt-length constraint)."""
-    for _ in range(30):
-        d = (ratio - 1.0) * r_p
-        phi = math.asin(d / a)
-        f = 2.0 * a * math.cos(phi) + math.pi * (1.0 + ratio) * r_p + 2.0 * phi * d - length
-        # dL/dr_p: the derivatives of the cos and phi terms cancel but for 2 phi (ratio - 1)
-        step = f / (math.pi * (1.0 + ratio) + 2.0 * phi * (ratio - 1.0))
-        r_p -= step
-        if abs(step) < 1e-15 + 1e-13 * r_p:
-            break
-    return r_p
-
-
-@njit(cache=True)
-def primary_radius(ratio, length, a):
-    """Primary radius at ``ratio`` on the belt (``length``, centre distance ``a``), by
-    :func:`radius_newton` from the guess of equal wrap ``(L - 2a) / (pi (1 + i))``."""
-    return radius_newton(ratio, length, a, (length - 2.0 * a) / (math.pi * (1.0 + ratio)))
-
-
-@njit(cache=True)
 def solve_primary_speed(w0, j_h, tau_in, c_belt, r_p, v_off, c_sgn, c_w, law, lam):
     """Root of the backward-Euler residual of the primary shaft,
 
@@ -164,24 +146,6 @@ def solve_primary_speed(w0, j_h, tau_in, c_belt, r_p, v_off, c_sgn, c_w, law, la
 
 
 @njit(cache=True)
-def radius_on_belt(r_known, length, a, r_other, known_is_primary):
-    """The other running radius when one is ``r_known``, by Newton's method from the
-    guess ``r_other`` (belt-length constraint). Along the constraint
-    ``dL/dr_s = pi + 2 phi`` and ``dL/dr_p = pi - 2 phi``, ``sin(phi) = (r_s - r_p)/a``."""
-    for _ in range(30):
-        r_p, r_s = (r_known, r_other) if known_is_primary else (r_other, r_known)
-        d = r_s - r_p
-        phi = math.asin(min(max(d / a, -1.0), 1.0))
-        f = 2.0 * a * math.cos(phi) + math.pi * (r_p + r_s) + 2.0 * phi * d - length
-        slope = math.pi + 2.0 * phi if known_is_primary else math.pi - 2.0 * phi
-        step = f / slope
-        r_other -= step
-        if abs(step) < 1e-15 + 1e-13 * r_other:
-            break
-    return r_other
-
-
-@njit(cache=True)
 def shift_flow_available(c, w_pump, F_p, F_s):
     """Oil flow the filling cylinder can take [m3/s]: the pump's delivery at ``w_pump``
     less the leakage at the present pressures, at most the valve's capacity."""
@@ -203,7 +167,7 @@ def thrust_ratio(ratio_geom, lam, F_s, use_map, axes, kap):
 def torque_ratio(tau, r_p, F_s, mu, c):
     """``lambda = |tau| / T_max`` (at most 1; 1 without clamping), with
     ``T_max = 2 mu F_s r_p / cos(beta)`` the primary torque the secondary holds."""
-    t_max = 2.0 * mu * F_s * r_p / c[C_COS_BETA]
+    t_max = _torque_capacity(F_s, r_p, mu, c[C_BETA])
     return min(abs(tau) / t_max, 1.0) if t_max > 0.0 else 1.0
 
 
@@ -215,6 +179,7 @@ def clamping_force_for_torque(tau, ratio_geom, r_p, c, use_map, axes, kap, cap):
     f_s = 0.0
     factor = 1.0
     for _ in range(3):  # the map's capacity factor depends (weakly) on the force itself
+        # pulley.torque_capacity_Nm solved for the force (in this order of operations)
         f_s = abs(tau) * c[C_COS_BETA] / (2.0 * mu * factor * r_p)
         f_s /= min(1.0, thrust_ratio(ratio_geom, 1.0, f_s, use_map, axes, kap))
         if not use_map:
@@ -240,8 +205,8 @@ def shift_rate_limits(ratio_geom, r_p, flow, c):
     primary radius at ``ratio_geom`` (see ``cvt_fmu.variator.shift_rate_limits_per_s``)
     [1/s]."""
     r_s = ratio_geom * r_p
-    phi = math.asin((r_s - r_p) / c[C_CENTRE])
-    drs_drp = -(math.pi - 2.0 * phi) / (math.pi + 2.0 * phi)
+    wrap_p, wrap_s = _geo.wrap_angles_rad(r_p, r_s, c[C_CENTRE])
+    drs_drp = -wrap_p / wrap_s  # along the length, eq. 31
     di_drp = abs((r_p * drs_drp - r_s) / r_p**2)
     drp_up = flow / (c[C_TWO_TAN_BETA] * c[C_A_P])
     drp_down = flow / (c[C_TWO_TAN_BETA] * c[C_A_S]) / abs(drs_drp)
@@ -266,17 +231,17 @@ def shift_once(state, c, h, rate, q_max):
     i_new = min(max(i + rate * h, c[C_I_MIN]), c[C_I_MAX])
     if i_new == i:
         return 0.0
-    r_p_new = radius_newton(i_new, c[C_LENGTH], c[C_CENTRE], r_p)
+    r_p_new = _geo.primary_radius_newton_m(i_new, c[C_LENGTH], c[C_CENTRE], r_p)
     r_s_new = i_new * r_p_new
     # a sheave moves 2 tan(beta) per unit radius: the filling piston takes that volume
     # (the primary on an upshift, the secondary on a downshift; the other one drains)
     dx_max = q_max * h / c[C_TWO_TAN_BETA]
     if r_p_new > r_p and (r_p_new - r_p) * c[C_A_P] > dx_max:
         r_p_new = r_p + dx_max / c[C_A_P]
-        r_s_new = radius_on_belt(r_p_new, c[C_LENGTH], c[C_CENTRE], r_s_new, True)
+        r_s_new = _geo.other_radius_m(r_p_new, c[C_LENGTH], c[C_CENTRE], r_s_new, True)
     elif r_s_new > r_s and (r_s_new - r_s) * c[C_A_S] > dx_max:
         r_s_new = r_s + dx_max / c[C_A_S]
-        r_p_new = radius_on_belt(r_s_new, c[C_LENGTH], c[C_CENTRE], r_p_new, False)
+        r_p_new = _geo.other_radius_m(r_s_new, c[C_LENGTH], c[C_CENTRE], r_p_new, False)
     # the limited move lies between the old ratio and a clamped one: rounding only
     state[1] = min(max(r_s_new / r_p_new, c[C_I_MIN]), c[C_I_MAX])
     state[5] = r_p_new
@@ -304,7 +269,7 @@ def shift(state, c, h, tau_in, F_p, F_s, mu_gross, use_map, axes, kap):
     i0, r_p0 = state[1], state[5]
     di = 0.01 * i0
     state[1] = i0 + di if i0 + di <= c[C_I_MAX] else i0 - di
-    state[5] = radius_newton(state[1], c[C_LENGTH], c[C_CENTRE], r_p0)
+    state[5] = _geo.primary_radius_newton_m(state[1], c[C_LENGTH], c[C_CENTRE], r_p0)
     slope = abs(ide_rate(state, c, tau_in, F_p, F_s, mu_gross, use_map, axes, kap) - rate) / di
     state[1], state[5] = i0, r_p0
     n = min(int(slope * h / SHIFT_STEP_GROWTH) + 1, 64)
@@ -408,7 +373,7 @@ def advance_kernel(state, c, law, axes, kap, cap, loss, use_map, tau_in, w_out, 
         mu_cap *= mu_factor
         mu_gross *= mu_factor
         lam = torque_ratio(tau_in, state[5], F_s, mu_gross, c)
-        t_max = 2.0 * mu_gross * F_s * state[5] / c[C_COS_BETA]
+        t_max = _torque_capacity(F_s, state[5], mu_gross, c[C_BETA])
         tau_loss_map = map_kappa(state[1], lam, F_s, axes, loss) * t_max
     sums = np.zeros(8)
     for j in range(n):
@@ -431,7 +396,7 @@ def advance_kernel(state, c, law, axes, kap, cap, loss, use_map, tau_in, w_out, 
     out[O_R_P] = r_p
     out[O_R_S] = r_s
     out[O_SLIP] = (v_p - u_mean * r_s) / ref
-    out[O_CAPACITY] = 2.0 * mu_cap * min(F_p, F_s) * r_p / c[C_COS_BETA]
+    out[O_CAPACITY] = _torque_capacity(min(F_p, F_s), r_p, mu_cap, c[C_BETA])
     out[O_P_SLIP] = sums[5] / dt
     out[O_P_MECH] = sums[6] / dt
     out[O_P_PUMP] = sums[7] / dt

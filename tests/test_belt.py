@@ -14,12 +14,9 @@ import pytest
 from cvt_fmu import friction as fr
 from cvt_fmu.belt import (
     Regularisation,
-    belt_length_m,
     inlet_objective,
     operating_point,
     run_belt_pass,
-    steady_torque_capacity_Nm,
-    wrap_angles_rad,
 )
 from cvt_fmu.belt_params import (
     APPENDIX_A_INITIAL_CONDITIONS,
@@ -29,6 +26,7 @@ from cvt_fmu.belt_params import (
     InletForces,
 )
 from cvt_fmu.errors import ParameterError
+from cvt_fmu.geometry import wrap_angles_rad
 
 BETA0 = APPENDIX_A_INPUT_DATA.half_sheave_rad
 
@@ -36,23 +34,6 @@ BETA0 = APPENDIX_A_INPUT_DATA.half_sheave_rad
 @pytest.fixture(scope="module")
 def passes():
     return {m: run_belt_pass(model=m) for m in (1, 2, 3)}
-
-
-# -- geometry -------------------------------------------------------------------------
-def test_wrap_angles_sum_to_two_pi_and_equal_pi_at_unit_ratio():
-    a1, a2 = wrap_angles_rad(0.07, 0.11, 0.5)
-    assert a1 + a2 == pytest.approx(2 * math.pi, rel=1e-15)
-    assert a1 < math.pi < a2
-    assert wrap_angles_rad(0.09, 0.09, 0.5) == (math.pi, math.pi)
-
-
-def test_belt_length_rate_is_eq31():
-    # d/dt L(r, r') along any path equals alpha r_dot + alpha' r'_dot (eq. 31)
-    r, r2, rd, r2d, h = 0.08, 0.1, 0.3, -0.2, 1e-7
-    fd = (belt_length_m(r + rd * h, r2 + r2d * h, 0.5)
-          - belt_length_m(r - rd * h, r2 - r2d * h, 0.5)) / (2 * h)
-    a1, a2 = wrap_angles_rad(r, r2, 0.5)
-    assert fd == pytest.approx(a1 * rd + a2 * r2d, rel=1e-7)
 
 
 # -- the Appendix A case ----------------------------------------------------------------
@@ -303,13 +284,6 @@ def test_a_failed_pass_is_not_completed():
 
 
 # -- the reduced-order interface ---------------------------------------------------------
-def test_steady_capacity_is_the_classical_v_belt_formula():
-    # tau = 2 mu F R / cos(beta): doubling the clamping doubles the capacity
-    c1 = steady_torque_capacity_Nm(10000.0, 0.08, 0.25, BETA0)
-    assert c1 == pytest.approx(2 * 0.25 * 10000.0 * 0.08 / math.cos(BETA0))
-    assert steady_torque_capacity_Nm(20000.0, 0.08, 0.25, BETA0) == pytest.approx(2 * c1)
-
-
 def test_operating_point_meets_the_demanded_torque_after_shooting():
     op = operating_point(1.5, 200.0, 20000.0)
     assert op.ratio == 1.5 and op.load_torque_Nm == pytest.approx(300.0)

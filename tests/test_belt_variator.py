@@ -11,10 +11,10 @@ from cvt_fmu.belt_variator import (
     PUSH_BELT_2X12_RINGS,
     BeltWrapParameters,
     DetailedBeltVariator,
-    wrap_angles_rad,
 )
 from cvt_fmu.controller import COMPACT_CAR_CONTROLLER as CTL
 from cvt_fmu.errors import ParameterError
+from cvt_fmu.pulley import torque_capacity_Nm
 from cvt_fmu.variator import (
     COMPACT_CAR_CHAIN,
     COMPACT_CAR_PUSH_BELT,
@@ -22,7 +22,6 @@ from cvt_fmu.variator import (
     clamping_force_for_torque_N,
     primary_force_to_hold_N,
     radii_from_ratio,
-    torque_capacity_Nm,
 )
 
 P = COMPACT_CAR_PUSH_BELT
@@ -244,13 +243,6 @@ def test_bad_parameters_are_named():
         BeltWrapParameters(band_stiffness_N=-1.0)
     with pytest.raises(ParameterError, match="kind"):
         DetailedBeltVariator(COMPACT_CAR_CHAIN)
-
-
-def test_wrap_angles_sum_to_two_pi():
-    r_p, r_s = radii_from_ratio(2.0, P)
-    phi_p, phi_s = wrap_angles_rad(r_p, r_s, P.centre_distance_m)
-    assert phi_p + phi_s == pytest.approx(2 * math.pi)
-    assert phi_p < math.pi < phi_s
 
 
 def test_rolling_back_and_torque_reversal_stay_finite_and_balanced():

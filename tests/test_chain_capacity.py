@@ -15,11 +15,11 @@ import pytest
 
 from cvt_fmu import chain
 from cvt_fmu import characterize as ch
+from cvt_fmu.pulley import torque_capacity_Nm
 from cvt_fmu.variator import (
     TABLE_5_1_CHAIN,
     ChainVariator,
     radii_from_ratio,
-    torque_capacity_Nm,
 )
 
 P = TABLE_5_1_CHAIN

@@ -11,7 +11,8 @@ from dataclasses import replace
 import pytest
 
 from cvt_fmu import characterize as ch
-from cvt_fmu.variator import TABLE_5_1_CHAIN, radii_from_ratio, torque_capacity_Nm
+from cvt_fmu.pulley import torque_capacity_Nm
+from cvt_fmu.variator import TABLE_5_1_CHAIN, radii_from_ratio
 
 RATIO, FORCE = 1.0, 4e3  # the rig at unit ratio, 4 kN on the secondary
 

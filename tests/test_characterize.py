@@ -11,6 +11,7 @@ import pytest
 from cvt_fmu import belt_steady
 from cvt_fmu import characterize as ch
 from cvt_fmu.cli import main
+from cvt_fmu.pulley import torque_capacity_Nm
 from cvt_fmu.variator import (
     COMPACT_CAR_PUSH_BELT,
     TABLE_5_1_CHAIN,
@@ -22,7 +23,6 @@ from cvt_fmu.variator import (
     radii_from_ratio,
     shipped_map,
     thrust_ratio_literature,
-    torque_capacity_Nm,
 )
 
 BELT = COMPACT_CAR_PUSH_BELT

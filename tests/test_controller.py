@@ -24,12 +24,12 @@ from cvt_fmu.engine import (
     min_bsfc_speed_rad_s,
 )
 from cvt_fmu.errors import InputError, ParameterError
+from cvt_fmu.pulley import torque_capacity_Nm
 from cvt_fmu.variator import (
     capacity_mu,
     clamping_force_for_torque_N,
     primary_force_to_hold_N,
     radii_from_ratio,
-    torque_capacity_Nm,
 )
 
 P = COMPACT_CAR_CONTROLLER

@@ -80,6 +80,16 @@ def test_newton_agrees_with_brent_on_the_length():
         assert abs(geo.primary_radius_m(ratio, length, 0.5) - r_brent) < 2e-12
 
 
+def test_the_belt_rig_has_radii_over_the_operating_point_range():
+    # operating_point accepts ratios 0.3-3; Brent's old bracket [1 mm, L/4] left the
+    # geometry (asin of more than 1) from ratio 2.25 up
+    length = geo.open_belt_length_m(3.0 * 0.0254, 4.5 * 0.0254, 0.5)
+    for ratio in (0.3, 2.25, 3.0):
+        r_p = geo.primary_radius_m(ratio, length, 0.5)
+        assert r_p + ratio * r_p < 0.5
+        assert geo.open_belt_length_m(r_p, ratio * r_p, 0.5) == pytest.approx(length, rel=1e-15)
+
+
 # -- Python against numba: the same source, the same bits -------------------------------------
 @njit
 def _compiled(ratios, starts, r_ps, r_ss, length, a):

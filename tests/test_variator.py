@@ -10,6 +10,8 @@ from hypothesis import strategies as st
 
 from cvt_fmu import friction
 from cvt_fmu.errors import InputError, ParameterError
+from cvt_fmu.geometry import open_belt_length_m
+from cvt_fmu.pulley import torque_capacity_Nm
 from cvt_fmu.variator import (
     COMPACT_CAR_CHAIN,
     COMPACT_CAR_PUSH_BELT,
@@ -18,7 +20,6 @@ from cvt_fmu.variator import (
     BeltVariator,
     ChainVariator,
     ThrustRatioMap,
-    belt_length_m,
     capacity_mu,
     clamping_force_for_torque_N,
     gross_slip_mu,
@@ -29,7 +30,6 @@ from cvt_fmu.variator import (
     shift_rate_limits_per_s,
     shipped_map,
     thrust_ratio_literature,
-    torque_capacity_Nm,
     traction_coefficient,
 )
 
@@ -43,7 +43,7 @@ def test_radii_keep_the_belt_length_and_the_ratio(name, ratio):
     p = PRESETS[name]
     r_p, r_s = radii_from_ratio(ratio, p)
     assert r_s / r_p == pytest.approx(ratio, rel=1e-12)
-    assert belt_length_m(r_p, r_s, p.centre_distance_m) == pytest.approx(
+    assert open_belt_length_m(r_p, r_s, p.centre_distance_m) == pytest.approx(
         p.belt_length_m, rel=1e-12
     )
 
@@ -86,11 +86,6 @@ def test_a_belt_too_long_for_the_centre_distance_is_refused():
 
 
 # -- capacity and thrust ratio ----------------------------------------------------------------
-def test_torque_capacity_is_2_mu_F_r_over_cos_beta():
-    assert torque_capacity_Nm(10e3, 0.05, 0.1, 0.0) == pytest.approx(100.0)
-    assert torque_capacity_Nm(10e3, 0.05, 0.1, math.radians(60)) == pytest.approx(200.0)
-
-
 def test_capacity_mu_is_the_peak_of_the_law():
     assert capacity_mu(friction.TABLE_5_3_CASE_1) == pytest.approx(0.25)
     law = friction.APPENDIX_A_BELT_MODEL_2
