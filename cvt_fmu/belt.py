@@ -159,6 +159,29 @@ SIGNAL_UNITS: dict[str, str] = {
 }
 """Every signal of a pass and its unit (the quantities Appendix D plots)."""
 
+_SECONDARY_NAMES: dict[str, str] = {
+    "r_m": "r2_m", "R_m": "R2_m", "R_band_m": "R_band2_m", "R_dot_m_s": "R2_dot_m_s",
+    "theta_rad": "theta2_rad", "gamma_rad": "gamma2_rad",
+    "theta_dot_rad_s": "theta2_dot_rad_s", "gamma_dot_rad_s": "gamma2_dot_rad_s",
+    "omega_rad_s": "omega2_rad_s", "element_speed_m_s": "element2_speed_m_s",
+    "band_speed_m_s": "band2_speed_m_s",
+    "T_N": "T2_N", "Q_N": "Q2_N", "F_N": "F2_N", "N_N": "N2_N",
+    "beta_rad": "beta2_rad", "delta_rad": "delta2_rad", "axial_force_N": "axial_force2_N",
+    "v_rel_radial_m_s": "v_rel2_radial_m_s", "v_rel_tangential_m_s": "v_rel2_tangential_m_s",
+    "v_slide_m_s": "v_slide2_m_s", "v_band_element_m_s": "v_band_element2_m_s",
+    "mu_b": "mu_b2", "mu_a": "mu_a2",
+    "friction_tangential_N_per_rad": "friction2_tangential_N_per_rad",
+    "friction_radial_N_per_rad": "friction2_radial_N_per_rad",
+    "band_friction_N_per_rad": "band_friction2_N_per_rad",
+    "wedge_force_N_per_rad": "wedge_force2_N_per_rad",
+    "phi_rad": "phi2_rad", "accel_m_s2": "accel2_m_s2",
+    "accel_centripetal_m_s2": "accel2_centripetal_m_s2",
+}
+"""A primary pulley's signal -> the secondary's (the dissertation's prime as a "2")."""
+assert set(SIGNAL_UNITS) == (set(_SECONDARY_NAMES) | set(_SECONDARY_NAMES.values())
+                             | {"driven_belt_torque_Nm", "driver_torque_residual_Nm",
+                                "belt_length_m"})
+
 
 def default_friction(model: BeltModel) -> tuple[object, object]:
     """Appendix A's (element-pulley, band-element) friction laws of ``model``."""
@@ -220,6 +243,23 @@ class _Contact:
     phi: float
     b1: float  # tangential wedge factor of eq. 33
     b2: float  # normal wedge factor of eq. 33
+
+
+@dataclass
+class _Side:
+    """One pulley at one instant: what the belt torque and the signals need of it."""
+
+    th: float
+    th_dot: float
+    th_ddot: float
+    sh: _Sheave
+    ct: _Contact
+    big_r_ddot: float
+    alpha: float  # wrap angle
+    n_dot: float
+    f_dot: float
+    mu_a: float  # band-element friction (signed in model 3)
+    v_be: float  # band-element slip, eq. 48 (0 in models 1, 2)
 
 
 class _BeltRhs:
@@ -289,23 +329,78 @@ class _BeltRhs:
     def band_mu(self, v_be) -> float:
         return float(fr.signed_mu(self.band_law, v_be, self.reg.band_sign_lambda_s_m))
 
+    def kinematics(self, r, r_dot, th, th_dot, torque, r_o, r_o_dot, which, omega):
+        """The element on one pulley: its deformed sheave, ``theta_ddot = -R_dot theta_dot
+        / R`` (eq. 30 / 34) and its contact with the pulley turning at ``omega``."""
+        sh = self.sheave(r, r_dot, th, th_dot, torque, r_o, r_o_dot, which)
+        th_ddot = -sh.big_r_dot * th_dot / sh.big_r
+        return sh, th_ddot, self.contact(sh.big_r, sh.big_r_dot, th_dot, omega, sh.beta)
+
+    def tangential_rates(self, tension, comp, f_dot, n_dot, mu_a, b1, big_r_dot, big_r_ddot,
+                         rb_dot, rb_ddot):
+        """``(T_dot, Q_dot)`` of one pulley from ``F_dot`` and ``N_dot``: eqs. 32a, 33a
+        (primary) and 35a, 36a (secondary), or eqs. 50, 52 in model 3 (where the band's
+        radial rate ``rb_dot`` and acceleration ``rb_ddot`` enter; unused otherwise), with
+        the two settings that depart from the printed equations (docs/belt.md)."""
+        p, sb_, se_ = self.p, self.p.band_density_kg_m, self.p.element_density_kg_m
+        if self.model == 3:
+            t_dot = -mu_a * f_dot - sb_ * rb_dot * rb_ddot
+            q_dot = se_ * big_r_dot * big_r_ddot - mu_a * f_dot - 2.0 * n_dot * b1
+        else:
+            t_dot = mu_a * f_dot - sb_ * big_r_dot * big_r_ddot
+            q_dot = mu_a * f_dot - 2.0 * n_dot * b1 + se_ * big_r_dot * big_r_ddot
+        if p.tangential_rates == "material":  # docs/belt.md: the sign of the rates
+            t_dot, q_dot = -t_dot, -q_dot
+        if p.unilateral_forces:
+            t_dot = _unilateral_rate(tension, t_dot, self.reg.unilateral_eps_N)
+            q_dot = _unilateral_rate(comp, q_dot, self.reg.unilateral_eps_N)
+        return t_dot, q_dot
+
     # -- the right-hand side ------------------------------------------------------------
     def evaluate(self, y: np.ndarray, extras: bool = False):
-        p, reg, sb_, se_ = self.p, self.reg, self.p.band_density_kg_m, self.p.element_density_kg_m
+        p = self.p
         dy = np.zeros_like(y)
-        r, r_dot, th, th_dot = y[_R], y[_RD], y[_TH], y[_THD]
-        tension, comp = y[_T], y[_Q]
-        r2, th2, th2_dot, tension2, comp2, w2 = y[_R2], y[_TH2], y[_THD2], y[_T2], y[_Q2], y[_W2]
-        w = p.driver_speed_rad_s
+        r, r_dot, r2 = y[_R], y[_RD], y[_R2]
         d = p.centre_distance_m
         alpha, alpha2 = wrap_angles_rad(r, r2, d)
         r2_dot = -alpha * r_dot / alpha2  # eq. 31
+        one = self._primary(y, dy, alpha, r2, r2_dot)
+        # secondary radius from the belt length (eq. 31 and its derivative)
+        alpha_dot = primary_wrap_rate_rad_s(r, r2, r_dot, r2_dot, d)
+        r2_ddot = (-(alpha_dot * r_dot + alpha * dy[_RD]) / alpha2
+                   - alpha * r_dot * alpha_dot / alpha2**2)
+        two = self._secondary(y, dy, alpha2, r2_dot, r2_ddot)
+        ct2 = two.ct
+        belt_torque2 = (2.0 * ct2.mu * two.sh.big_r * ct2.cos_bs * ct2.sin_psi * two.n_dot
+                        * alpha2 / two.th_dot)
+        dy[_W2] = (-p.load_torque_Nm + belt_torque2) / p.driven_inertia_kgm2  # eq. 38
+        if not extras:
+            return dy
+        ct, big_r = one.ct, one.sh.big_r
+        torque_residual = p.input_torque_Nm + 2.0 * ct.mu * big_r * ct.cos_bs * ct.sin_psi * (
+            one.n_dot * alpha / one.th_dot)
+        out = {
+            **self._signals(y, one, True, p.driver_speed_rad_s),
+            **self._signals(y, two, False, self.omega2_0),
+            "driven_belt_torque_Nm": belt_torque2,
+            "driver_torque_residual_Nm": torque_residual,
+            "belt_length_m": open_belt_length_m(r, r2, d),
+        }
+        return dy, out
 
-        # driver (eqs. 29, 30, 32, 33 or 50, 52)
-        sh = self.sheave(r, r_dot, th, th_dot, p.input_torque_Nm, r2, r2_dot, 0)
+    def _primary(self, y, dy, alpha, r2, r2_dot) -> _Side:
+        """The primary at its held speed; writes its rates into ``dy``.
+
+        Eq. 29 gives ``N_dot`` from the torque balance; the summed normal equations of
+        band and element (32b + 33b, or 50 + 52 with the band on eq. 47) give ``R_ddot``;
+        then 32b (50) gives ``F_dot`` (docs/belt.md, "How the equations are solved").
+        """
+        p, reg, sb_, se_ = self.p, self.reg, self.p.band_density_kg_m, self.p.element_density_kg_m
+        r, r_dot, th, th_dot = y[_R], y[_RD], y[_TH], y[_THD]
+        tension, comp = y[_T], y[_Q]
+        sh, th_ddot, ct = self.kinematics(r, r_dot, th, th_dot, p.input_torque_Nm, r2, r2_dot,
+                                          0, p.driver_speed_rad_s)
         big_r, big_r_dot = sh.big_r, sh.big_r_dot
-        th_ddot = -big_r_dot * th_dot / big_r
-        ct = self.contact(big_r, big_r_dot, th_dot, w, sh.beta)
         torque_factor = ct.mu * ct.cos_bs * ct.sin_psi
         n_dot = -p.input_torque_Nm * th_dot / (2.0 * big_r * alpha) * _inv(
             torque_factor, reg.torque_eps)
@@ -320,39 +415,35 @@ class _BeltRhs:
                           - tension * ga_dot + comp * th_dot + 2.0 * n_dot * ct.b2) / lhs
             rb_ddot = c0 + c1 * big_r_ddot
             f_dot = tension * ga_dot - sb_ * (-rb * rb_ddot * ga_dot + band_free)
-            mu_a_signed = self.band_mu(v_be)
-            t_dot = -mu_a_signed * f_dot - sb_ * rb_dot * rb_ddot
-            q_dot = se_ * big_r_dot * big_r_ddot - mu_a_signed * f_dot - 2.0 * n_dot * ct.b1
+            mu_a = self.band_mu(v_be)
             dy[_RB], dy[_GA], dy[_GAD] = rb_dot, ga_dot, ga_ddot
         else:
             big_r_ddot = (big_r * th_dot**2 + big_r_dot**2 / big_r
                           - (tension - comp) / (self.sigma * big_r)
                           + 2.0 * n_dot * ct.b2 / (self.sigma * big_r * th_dot))
             f_dot = tension * th_dot - sb_ * (-big_r * big_r_ddot * th_dot + bracket_free)
-            mu_a_signed = self.mu_a_impending
-            t_dot = mu_a_signed * f_dot - sb_ * big_r_dot * big_r_ddot
-            q_dot = mu_a_signed * f_dot - 2.0 * n_dot * ct.b1 + se_ * big_r_dot * big_r_ddot
-            v_be = 0.0
-        if p.tangential_rates == "material":  # docs/belt.md: the sign of the rates
-            t_dot, q_dot = -t_dot, -q_dot
-        if p.unilateral_forces:
-            t_dot = _unilateral_rate(tension, t_dot, reg.unilateral_eps_N)
-            q_dot = _unilateral_rate(comp, q_dot, reg.unilateral_eps_N)
+            mu_a, v_be, rb_dot, rb_ddot = self.mu_a_impending, 0.0, 0.0, 0.0
+        t_dot, q_dot = self.tangential_rates(tension, comp, f_dot, n_dot, mu_a, ct.b1,
+                                             big_r_dot, big_r_ddot, rb_dot, rb_ddot)
         g_ddot = sh.ddot_factor * th_dot**2 + sh.sdot_factor * th_ddot
         r_ddot = (big_r_ddot - 2.0 * r_dot * sh.g_dot - r * g_ddot) / sh.g
         dy[_R], dy[_RD], dy[_TH], dy[_THD] = r_dot, r_ddot, th_dot, th_ddot
         dy[_T], dy[_Q], dy[_F], dy[_N] = t_dot, q_dot, f_dot, n_dot
+        return _Side(th, th_dot, th_ddot, sh, ct, big_r_ddot, alpha, n_dot, f_dot, mu_a, v_be)
 
-        # driven radius from the belt length (eq. 31 and its derivative)
-        alpha_dot = primary_wrap_rate_rad_s(r, r2, r_dot, r2_dot, d)
-        r2_ddot = (-(alpha_dot * r_dot + alpha * r_ddot) / alpha2
-                   - alpha * r_dot * alpha_dot / alpha2**2)
-        sh2 = self.sheave(r2, r2_dot, th2, th2_dot, p.load_torque_Nm, r, r_dot, 1)
+    def _secondary(self, y, dy, alpha2, r2_dot, r2_ddot) -> _Side:
+        """The secondary, its radius set by the belt length; writes its rates into ``dy``.
+
+        35b (50) gives ``F'_dot``, 36b (52) ``N'_dot`` (docs/belt.md).
+        """
+        p, reg, sb_, se_ = self.p, self.reg, self.p.band_density_kg_m, self.p.element_density_kg_m
+        r, r_dot = y[_R], y[_RD]
+        r2, th2, th2_dot, tension2, comp2 = y[_R2], y[_TH2], y[_THD2], y[_T2], y[_Q2]
+        sh2, th2_ddot, ct2 = self.kinematics(r2, r2_dot, th2, th2_dot, p.load_torque_Nm, r,
+                                             r_dot, 1, y[_W2])
         big_r2, big_r2_dot = sh2.big_r, sh2.big_r_dot
-        th2_ddot = -big_r2_dot * th2_dot / big_r2
         g2_ddot = sh2.ddot_factor * th2_dot**2 + sh2.sdot_factor * th2_ddot
         big_r2_ddot = r2_ddot * sh2.g + 2.0 * r2_dot * sh2.g_dot + r2 * g2_ddot
-        ct2 = self.contact(big_r2, big_r2_dot, th2_dot, w2, sh2.beta)
         bracket2 = -big_r2 * big_r2_ddot * th2_dot + big_r2**2 * th2_dot**3 + (
             big_r2_dot**2 * th2_dot)
         if self.model == 3:
@@ -360,88 +451,60 @@ class _BeltRhs:
             xi2, rb2_dot, ga2_ddot, c02, c12, v_be2 = self.band_kinematics(
                 rb2, ga2, ga2_dot, th2, th2_dot, big_r2, big_r2_dot)
             rb2_ddot = c02 + c12 * big_r2_ddot
+            # eq. 50 as on the primary, its bracket summed left to right (as it always was
+            # here: a shared grouping would move the pass in the last bits)
             f2_dot = tension2 * ga2_dot - sb_ * (-rb2 * rb2_ddot * ga2_dot + rb2**2 * ga2_dot**3
                                                  + rb2_dot**2 * ga2_dot)
-            mu_a2_signed = self.band_mu(v_be2)
-            n2_dot = (f2_dot - comp2 * th2_dot - se_ * bracket2) * 0.5 * _inv(
-                ct2.b2, reg.wedge_eps)
-            t2_dot = -mu_a2_signed * f2_dot - sb_ * rb2_dot * rb2_ddot
-            q2_dot = se_ * big_r2_dot * big_r2_ddot - mu_a2_signed * f2_dot - 2.0 * n2_dot * ct2.b1
+            mu_a2 = self.band_mu(v_be2)
             dy[_RB2], dy[_GA2], dy[_GAD2] = rb2_dot, ga2_dot, ga2_ddot
         else:
-            f2_dot = tension2 * th2_dot - sb_ * bracket2  # eq. 35
-            n2_dot = (f2_dot - comp2 * th2_dot - se_ * bracket2) * 0.5 * _inv(
-                ct2.b2, reg.wedge_eps)  # eq. 36, normal
-            mu_a2_signed = self.mu_a_impending
-            t2_dot = mu_a2_signed * f2_dot - sb_ * big_r2_dot * big_r2_ddot
-            q2_dot = (mu_a2_signed * f2_dot - 2.0 * n2_dot * ct2.b1
-                      + se_ * big_r2_dot * big_r2_ddot)
-            v_be2 = 0.0
-        if p.tangential_rates == "material":
-            t2_dot, q2_dot = -t2_dot, -q2_dot
-        if p.unilateral_forces:
-            t2_dot = _unilateral_rate(tension2, t2_dot, reg.unilateral_eps_N)
-            q2_dot = _unilateral_rate(comp2, q2_dot, reg.unilateral_eps_N)
-        belt_torque2 = 2.0 * ct2.mu * big_r2 * ct2.cos_bs * ct2.sin_psi * n2_dot * alpha2 / th2_dot
-        w2_dot = (-p.load_torque_Nm + belt_torque2) / p.driven_inertia_kgm2  # eq. 38
+            f2_dot = tension2 * th2_dot - sb_ * bracket2  # eq. 35b
+            mu_a2, v_be2, rb2_dot, rb2_ddot = self.mu_a_impending, 0.0, 0.0, 0.0
+        n2_dot = (f2_dot - comp2 * th2_dot - se_ * bracket2) * 0.5 * _inv(
+            ct2.b2, reg.wedge_eps)  # eq. 36, normal
+        t2_dot, q2_dot = self.tangential_rates(tension2, comp2, f2_dot, n2_dot, mu_a2, ct2.b1,
+                                               big_r2_dot, big_r2_ddot, rb2_dot, rb2_ddot)
         dy[_R2], dy[_TH2], dy[_THD2] = r2_dot, th2_dot, th2_ddot
-        dy[_T2], dy[_Q2], dy[_F2], dy[_N2], dy[_W2] = t2_dot, q2_dot, f2_dot, n2_dot, w2_dot
-        if not extras:
-            return dy
+        dy[_T2], dy[_Q2], dy[_F2], dy[_N2] = t2_dot, q2_dot, f2_dot, n2_dot
+        return _Side(th2, th2_dot, th2_ddot, sh2, ct2, big_r2_ddot, alpha2, n2_dot, f2_dot,
+                     mu_a2, v_be2)
 
-        def axial(n_rate, alpha_, th_rate, beta_, c: _Contact):  # eqs. 28, 37
-            return n_rate * alpha_ / th_rate * (math.cos(beta_) + c.mu * c.sin_bs)
-
+    def _signals(self, y, s: _Side, first: bool, centripetal_speed: float) -> dict:
+        """The signals of one pulley, the primary's if ``first`` (the secondary's carry a
+        "2" where the dissertation primes them, :data:`_SECONDARY_NAMES`)."""
+        big_r, big_r_dot, ct = s.sh.big_r, s.sh.big_r_dot, s.ct
         if self.model == 3:
-            band = (y[_RB], y[_GAD], y[_RB2], y[_GAD2], y[_GA], y[_GA2])
+            band = (y[_RB], y[_GAD], y[_GA]) if first else (y[_RB2], y[_GAD2], y[_GA2])
         else:
-            band = (big_r, th_dot, big_r2, th2_dot, th, th2)
-        torque_residual = p.input_torque_Nm + 2.0 * ct.mu * big_r * ct.cos_bs * ct.sin_psi * (
-            n_dot * alpha / th_dot)
-        out = {
-            "r_m": r, "r2_m": r2, "R_m": big_r, "R2_m": big_r2,
-            "R_band_m": band[0], "R_band2_m": band[2],
-            "R_dot_m_s": big_r_dot, "R2_dot_m_s": big_r2_dot,
-            "theta_rad": th, "theta2_rad": th2, "gamma_rad": band[4], "gamma2_rad": band[5],
-            "theta_dot_rad_s": th_dot, "theta2_dot_rad_s": th2_dot,
-            "gamma_dot_rad_s": band[1], "gamma2_dot_rad_s": band[3],
-            "omega_rad_s": w, "omega2_rad_s": w2,
-            "element_speed_m_s": math.hypot(big_r_dot, big_r * th_dot),
-            "element2_speed_m_s": math.hypot(big_r2_dot, big_r2 * th2_dot),
-            "band_speed_m_s": band[0] * band[1], "band2_speed_m_s": band[2] * band[3],
-            "T_N": tension, "Q_N": comp, "F_N": y[_F], "N_N": y[_N],
-            "T2_N": tension2, "Q2_N": comp2, "F2_N": y[_F2], "N2_N": y[_N2],
-            "beta_rad": sh.beta, "beta2_rad": sh2.beta,
-            "delta_rad": sh.delta, "delta2_rad": sh2.delta,
-            "axial_force_N": axial(n_dot, alpha, th_dot, sh.beta, ct),
-            "axial_force2_N": axial(n2_dot, alpha2, th2_dot, sh2.beta, ct2),
+            band = (big_r, s.th_dot, s.th)
+        omega = self.p.driver_speed_rad_s if first else y[_W2]
+        radius, tension, comp, f, n = ((y[_R], y[_T], y[_Q], y[_F], y[_N]) if first
+                                       else (y[_R2], y[_T2], y[_Q2], y[_F2], y[_N2]))
+        sig = {
+            "r_m": radius, "R_m": big_r, "R_band_m": band[0], "R_dot_m_s": big_r_dot,
+            "theta_rad": s.th, "gamma_rad": band[2], "theta_dot_rad_s": s.th_dot,
+            "gamma_dot_rad_s": band[1], "omega_rad_s": omega,
+            "element_speed_m_s": math.hypot(big_r_dot, big_r * s.th_dot),
+            "band_speed_m_s": band[0] * band[1],
+            "T_N": tension, "Q_N": comp, "F_N": f, "N_N": n,
+            "beta_rad": s.sh.beta, "delta_rad": s.sh.delta,
+            "axial_force_N": s.n_dot * s.alpha / s.th_dot * (math.cos(s.sh.beta)
+                                                             + ct.mu * ct.sin_bs),  # 28, 37
             "v_rel_radial_m_s": big_r_dot, "v_rel_tangential_m_s": ct.v_tan,
-            "v_rel2_radial_m_s": big_r2_dot, "v_rel2_tangential_m_s": ct2.v_tan,
-            "v_slide_m_s": ct.v_slide, "v_slide2_m_s": ct2.v_slide,
-            "v_band_element_m_s": v_be, "v_band_element2_m_s": v_be2,
-            "mu_b": ct.mu, "mu_b2": ct2.mu, "mu_a": mu_a_signed, "mu_a2": mu_a2_signed,
-            "friction_tangential_N_per_rad": -2.0 * ct.mu * ct.cos_bs * ct.sin_psi * n_dot / th_dot,
-            "friction_radial_N_per_rad": -2.0 * ct.mu * ct.cos_bs * ct.cos_psi * n_dot / th_dot,
-            "friction2_tangential_N_per_rad": -2.0 * ct2.mu * ct2.cos_bs * ct2.sin_psi * n2_dot
-            / th2_dot,
-            "friction2_radial_N_per_rad": -2.0 * ct2.mu * ct2.cos_bs * ct2.cos_psi * n2_dot
-            / th2_dot,
-            "band_friction_N_per_rad": mu_a_signed * f_dot / th_dot,
-            "band_friction2_N_per_rad": mu_a2_signed * f2_dot / th2_dot,
-            "wedge_force_N_per_rad": 2.0 * n_dot / th_dot,
-            "wedge_force2_N_per_rad": 2.0 * n2_dot / th2_dot,
-            "phi_rad": ct.phi, "phi2_rad": ct2.phi,
-            "accel_m_s2": math.hypot(big_r_ddot - big_r * th_dot**2,
-                                     big_r * th_ddot + 2.0 * big_r_dot * th_dot),
-            "accel2_m_s2": math.hypot(big_r2_ddot - big_r2 * th2_dot**2,
-                                      big_r2 * th2_ddot + 2.0 * big_r2_dot * th2_dot),
-            "accel_centripetal_m_s2": big_r * w**2,
-            "accel2_centripetal_m_s2": big_r2 * self.omega2_0**2,
-            "driven_belt_torque_Nm": belt_torque2,
-            "driver_torque_residual_Nm": torque_residual,
-            "belt_length_m": open_belt_length_m(r, r2, d),
+            "v_slide_m_s": ct.v_slide, "v_band_element_m_s": s.v_be,
+            "mu_b": ct.mu, "mu_a": s.mu_a,
+            "friction_tangential_N_per_rad": -2.0 * ct.mu * ct.cos_bs * ct.sin_psi * s.n_dot
+            / s.th_dot,
+            "friction_radial_N_per_rad": -2.0 * ct.mu * ct.cos_bs * ct.cos_psi * s.n_dot
+            / s.th_dot,
+            "band_friction_N_per_rad": s.mu_a * s.f_dot / s.th_dot,
+            "wedge_force_N_per_rad": 2.0 * s.n_dot / s.th_dot,
+            "phi_rad": ct.phi,
+            "accel_m_s2": math.hypot(s.big_r_ddot - big_r * s.th_dot**2,
+                                     big_r * s.th_ddot + 2.0 * big_r_dot * s.th_dot),
+            "accel_centripetal_m_s2": big_r * centripetal_speed**2,
         }
-        return dy, out
+        return sig if first else {_SECONDARY_NAMES[k]: v for k, v in sig.items()}
 
 
 @dataclass
