@@ -723,83 +723,118 @@ def characterize(
         the literature only where a whole row declined). The masks stay False there.
     """
     check_range("workers", workers, low=1, high=64)
+    if fill not in ("literature", "neighbours"):
+        raise ParameterError(f"fill = {fill!r}; valid: literature, neighbours")
     t0 = time.perf_counter()
     fallback = LiteratureRelations(params)
-    lambdas = tuple(grid.torque_ratio)
-    ni, nl, nf = len(grid.ratio_geom), len(lambdas), len(grid.clamping_force_N)
-    kap = np.empty((ni, nl, nf))
-    cap = np.empty((ni, nf))
-    kap_mask = np.zeros((ni, nl, nf), dtype=bool)
-    cap_mask = np.zeros((ni, nf), dtype=bool)
-    loss = np.zeros((ni, nl, nf))
-    loss_mask = np.zeros((ni, nl, nf), dtype=bool)
-    pairs = [(a, c) for a in range(ni) for c in range(nf)]
+    tables = _Tables.empty(grid)
+    ni, nl, nf = tables.kap.shape
     total, done = ni * nf * (nl + 1), 0
-
-    def store(a: int, c: int, answer: tuple) -> None:
-        nonlocal done
-        ratio, force = grid.ratio_geom[a], grid.clamping_force_N[c]
-        value, rows, _ = answer
-        cap_mask[a, c] = value is not None
-        cap[a, c] = value if value is not None else fallback.capacity_factor(ratio, force)
-        for b, (k, l_) in enumerate(rows):
-            kap_mask[a, b, c] = k is not None
-            kap[a, b, c] = k if k is not None else fallback.thrust_ratio(ratio, lambdas[b],
-                                                                          force)
-            loss_mask[a, b, c] = l_ is not None
-            loss[a, b, c] = l_ if l_ is not None else fallback.torque_loss(ratio, lambdas[b],
-                                                                            force)
+    for (a, c), answer in _answers(source, grid, workers):
+        tables.store(a, c, answer, grid, fallback)
         done += nl + 1
         if progress is not None:
             progress(done, total)
+    if hasattr(source, "answered_ratio"):
+        tables.onto_grid_ratios(source, grid)
+    thrust_map = tables.to_map(grid, source.name, fill)
+    return CharacterizationResult(thrust_map, tables.kap_mask, tables.cap_mask,
+                                  tables.loss_mask, list(getattr(source, "declined", [])),
+                                  time.perf_counter() - t0)
 
+
+def _answers(source: OperatingPointSource, grid: Grid, workers: int):
+    """``((a, c), answer)`` of :func:`_ask_at` for every (ratio, force) pair of the grid, in
+    the grid's order: in this process, or spread over ``workers`` spawned processes (each
+    pair's points in one of them, on a copy of ``source``), whose records are merged back
+    into ``source`` before the pair's answer is yielded."""
+    lambdas = tuple(grid.torque_ratio)
+    pairs = [(a, c) for a in range(len(grid.ratio_geom))
+             for c in range(len(grid.clamping_force_N))]
     if workers == 1:
         for a, c in pairs:
-            store(a, c, _ask_at(source, grid.ratio_geom[a], grid.clamping_force_N[c], lambdas))
-    else:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
+            yield (a, c), _ask_at(source, grid.ratio_geom[a], grid.clamping_force_N[c], lambdas)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
 
-        # spawn: fresh interpreters (numba loads its cache), no forked threads
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as ex:
-            futures = [ex.submit(_ask_at, source, grid.ratio_geom[a],
-                                 grid.clamping_force_N[c], lambdas) for a, c in pairs]
-            for (a, c), future in zip(pairs, futures, strict=True):
-                answer = future.result()
-                for name, records in answer[2].items():
-                    kept = getattr(source, name)
-                    if isinstance(kept, list):
-                        kept.extend(records)
-                    else:
-                        kept.update(records)
-                store(a, c, answer)
-    if hasattr(source, "answered_ratio"):
-        ran = np.full((ni, nl, nf), np.nan)
-        for a, b, c in zip(*np.nonzero(kap_mask), strict=True):
-            ran[a, b, c] = source.answered_ratio(grid.ratio_geom[a], lambdas[b],
+    # spawn: fresh interpreters (numba loads its cache), no forked threads
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as ex:
+        futures = [ex.submit(_ask_at, source, grid.ratio_geom[a], grid.clamping_force_N[c],
+                             lambdas) for a, c in pairs]
+        for (a, c), future in zip(pairs, futures, strict=True):
+            answer = future.result()
+            for name, records in answer[2].items():
+                kept = getattr(source, name)
+                if isinstance(kept, list):
+                    kept.extend(records)
+                else:
+                    kept.update(records)
+            yield (a, c), answer
+
+
+@dataclass
+class _Tables:
+    """The map's tables while a characterisation fills them, and where the source answered."""
+
+    kap: np.ndarray
+    cap: np.ndarray
+    loss: np.ndarray
+    kap_mask: np.ndarray
+    cap_mask: np.ndarray
+    loss_mask: np.ndarray
+
+    @classmethod
+    def empty(cls, grid: Grid) -> _Tables:
+        ni, nl, nf = len(grid.ratio_geom), len(grid.torque_ratio), len(grid.clamping_force_N)
+        return cls(np.empty((ni, nl, nf)), np.empty((ni, nf)), np.zeros((ni, nl, nf)),
+                   np.zeros((ni, nl, nf), dtype=bool), np.zeros((ni, nf), dtype=bool),
+                   np.zeros((ni, nl, nf), dtype=bool))
+
+    def store(self, a: int, c: int, answer: tuple, grid: Grid,
+              fallback: LiteratureRelations) -> None:
+        """One (ratio, force) pair's answers; the fallback's where the source declined."""
+        ratio, force = grid.ratio_geom[a], grid.clamping_force_N[c]
+        value, rows, _ = answer
+        self.cap_mask[a, c] = value is not None
+        self.cap[a, c] = value if value is not None else fallback.capacity_factor(ratio, force)
+        for b, (k, l_) in enumerate(rows):
+            lam = grid.torque_ratio[b]
+            self.kap_mask[a, b, c] = k is not None
+            self.kap[a, b, c] = k if k is not None else fallback.thrust_ratio(ratio, lam, force)
+            self.loss_mask[a, b, c] = l_ is not None
+            self.loss[a, b, c] = l_ if l_ is not None else fallback.torque_loss(ratio, lam,
+                                                                                 force)
+
+    def onto_grid_ratios(self, source, grid: Grid) -> None:
+        """Move the answers of a source that answers at other ratios than it was asked
+        (``answered_ratio``) onto the grid's ratios (:func:`_onto_grid_ratios`)."""
+        ran = np.full(self.kap.shape, np.nan)
+        for a, b, c in zip(*np.nonzero(self.kap_mask), strict=True):
+            ran[a, b, c] = source.answered_ratio(grid.ratio_geom[a], grid.torque_ratio[b],
                                                  grid.clamping_force_N[c])
-        kap = _onto_grid_ratios(grid.ratio_geom, ran, kap, kap_mask)
-        loss = _onto_grid_ratios(grid.ratio_geom, ran, loss, loss_mask & kap_mask)
-    kap_filled = np.zeros_like(kap_mask)
-    cap_filled = np.zeros_like(cap_mask)
-    if fill == "neighbours":
-        kap, kap_filled = _fill_from_neighbours(kap, kap_mask, axis=1)
-        loss, _ = _fill_from_neighbours(loss, loss_mask, axis=1)
-        cap, cap_filled = _fill_from_neighbours(cap, cap_mask, axis=1)
-    elif fill != "literature":
-        raise ParameterError(f"fill = {fill!r}; valid: literature, neighbours")
-    names = [source.name] if (kap_mask.any() or cap_mask.any()) else []
-    if kap_filled.any() or cap_filled.any():
-        names.append("neighbours")
-    if not ((kap_mask | kap_filled).all() and (cap_mask | cap_filled).all()):
-        names.append("literature")
-    thrust_map = ThrustRatioMap(
-        np.array(grid.ratio_geom), np.array(grid.torque_ratio), np.array(grid.clamping_force_N),
-        kap, cap, source="+".join(names), torque_loss=loss,
-    )
-    return CharacterizationResult(thrust_map, kap_mask, cap_mask, loss_mask,
-                                  list(getattr(source, "declined", [])),
-                                  time.perf_counter() - t0)
+        self.kap = _onto_grid_ratios(grid.ratio_geom, ran, self.kap, self.kap_mask)
+        self.loss = _onto_grid_ratios(grid.ratio_geom, ran, self.loss,
+                                      self.loss_mask & self.kap_mask)
+
+    def to_map(self, grid: Grid, source_name: str, fill: str) -> ThrustRatioMap:
+        """The map, declined entries filled by ``fill``, its ``source`` naming who answered."""
+        kap, cap, loss = self.kap, self.cap, self.loss
+        kap_filled = np.zeros_like(self.kap_mask)
+        cap_filled = np.zeros_like(self.cap_mask)
+        if fill == "neighbours":
+            kap, kap_filled = _fill_from_neighbours(kap, self.kap_mask, axis=1)
+            loss, _ = _fill_from_neighbours(loss, self.loss_mask, axis=1)
+            cap, cap_filled = _fill_from_neighbours(cap, self.cap_mask, axis=1)
+        names = [source_name] if (self.kap_mask.any() or self.cap_mask.any()) else []
+        if kap_filled.any() or cap_filled.any():
+            names.append("neighbours")
+        if not ((self.kap_mask | kap_filled).all() and (self.cap_mask | cap_filled).all()):
+            names.append("literature")
+        return ThrustRatioMap(
+            np.array(grid.ratio_geom), np.array(grid.torque_ratio),
+            np.array(grid.clamping_force_N), kap, cap, source="+".join(names), torque_loss=loss,
+        )
 
 
 def _onto_grid_ratios(ratios, ran: np.ndarray, values: np.ndarray,
