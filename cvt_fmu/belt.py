@@ -819,26 +819,12 @@ def solve_inlet_forces(
     The search stops when ``time_budget_s`` of wall time is spent and returns the best
     point so far; the returned objective is re-evaluated at the default tolerance.
     """
-    from scipy.optimize import differential_evolution, least_squares
-
     check_range("time_budget_s", time_budget_s, low=0.0, low_inclusive=False, high=3600.0,
                 unit="s")
     low, high = bounds_N
     check_range("bounds_N[0]", low, low=0.0, high=1e5, unit="N")
     check_range("bounds_N[1]", high, low=low, low_inclusive=False, high=1e5, unit="N")
-    if method not in ("differential_evolution", "least_squares"):
-        raise ParameterError(f"method = {method!r}; valid: 'differential_evolution', "
-                             "'least_squares'")
-    if unknowns is None and method == "least_squares":
-        # model 3's driver compression turns negative at design_variables.m's T, Q
-        unknowns = ("tension2_N",) if model != 3 else ("tension_N", "compression_N",
-                                                        "tension2_N")
-    elif unknowns is None:
-        unknowns = _INLET_NAMES
-    bad = [u for u in unknowns if u not in _INLET_NAMES]
-    if bad or not unknowns:
-        raise ParameterError(f"unknowns = {unknowns!r}; valid names: {', '.join(_INLET_NAMES)}")
-    index = [_INLET_NAMES.index(u) for u in unknowns]
+    index = _unknown_index(method, model, unknowns)
     base = np.array(start.as_tuple())
     rtol_search = 1e-7 if method == "least_squares" else 1e-5
     t0 = time.perf_counter()
@@ -861,17 +847,7 @@ def solve_inlet_forces(
         return obj
 
     try:
-        if method == "differential_evolution":
-            differential_evolution(lambda x: score(x).total, [(low, high)] * len(index),
-                                   seed=seed, popsize=8, maxiter=200, tol=1e-6, polish=False,
-                                   init="sobol")
-        else:
-            def residuals(x):
-                o = score(x)
-                return [o.incomplete, o.negative_forces, o.load_error, o.negative_wedge]
-
-            least_squares(residuals, np.clip(base[index], low, high), bounds=(low, high),
-                          x_scale=500.0, diff_step=1e-4, xtol=1e-10, ftol=1e-10)
+        _search(method, score, np.clip(base[index], low, high), (low, high), seed)
     except _SearchBudgetSpent:
         pass
     inlet = InletForces(*map(float, best["x"]))
@@ -880,6 +856,44 @@ def solve_inlet_forces(
     objective = inlet_objective(final, params.load_torque_Nm,
                                 require_positive_wedge=require_positive_wedge)
     return InletSolution(inlet, objective, count[0], time.perf_counter() - t0, method)
+
+
+def _unknown_index(method: str, model: BeltModel,
+                   unknowns: tuple[InletUnknown, ...] | None) -> list[int]:
+    """Positions in ``InletForces.as_tuple()`` of the forces :func:`solve_inlet_forces`
+    searches (its defaults per method and model), or a ParameterError naming the valid."""
+    if method not in ("differential_evolution", "least_squares"):
+        raise ParameterError(f"method = {method!r}; valid: 'differential_evolution', "
+                             "'least_squares'")
+    if unknowns is None and method == "least_squares":
+        # model 3's driver compression turns negative at design_variables.m's T, Q
+        unknowns = ("tension2_N",) if model != 3 else ("tension_N", "compression_N",
+                                                        "tension2_N")
+    elif unknowns is None:
+        unknowns = _INLET_NAMES
+    bad = [u for u in unknowns if u not in _INLET_NAMES]
+    if bad or not unknowns:
+        raise ParameterError(f"unknowns = {unknowns!r}; valid names: {', '.join(_INLET_NAMES)}")
+    return [_INLET_NAMES.index(u) for u in unknowns]
+
+
+def _search(method: str, score, x0: np.ndarray, bounds: tuple[float, float], seed: int) -> None:
+    """Run the search of :func:`solve_inlet_forces` on ``score`` (which keeps the best
+    point and raises when the budget is spent) from ``x0`` within ``bounds``."""
+    from scipy.optimize import differential_evolution, least_squares
+
+    low, high = bounds
+    if method == "differential_evolution":
+        differential_evolution(lambda x: score(x).total, [(low, high)] * x0.size,
+                               seed=seed, popsize=8, maxiter=200, tol=1e-6, polish=False,
+                               init="sobol")
+    else:
+        def residuals(x):
+            o = score(x)
+            return [o.incomplete, o.negative_forces, o.load_error, o.negative_wedge]
+
+        least_squares(residuals, x0, bounds=(low, high), x_scale=500.0, diff_step=1e-4,
+                      xtol=1e-10, ftol=1e-10)
 
 
 # -- for the reduced-order variator ----------------------------------------------------------
