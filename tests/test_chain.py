@@ -72,7 +72,7 @@ def thirds(x):
                                  FIG_5_8_HIGH_CLEARANCE], ids=["I", "II", "high"])
 def test_kernel_clearance_law_and_its_energy(law):
     stepper = ChainStepper(replace(APPENDIX_C_CONFIGURATION, clearance=law))
-    prm = stepper._prm
+    prm = stepper._model.prm
     d = np.linspace(0.0, 0.02, 2001)
     kernel = np.array([ck.clearance_force(prm, x)[0] for x in d])
     np.testing.assert_allclose(kernel, law.force_N(d), rtol=1e-12, atol=1e-9)

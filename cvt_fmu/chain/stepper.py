@@ -124,8 +124,8 @@ class ChainStepper:
         self.config = arrange_initial_position(
             params, driver_speed_rad_s=initial_driver_speed_rad_s
         )
-        self._prm = parameter_vector(params, self.config, groove)
-        self._law_id, self._fp = kernel_args(params.friction)
+        self._model = ck.ChainModel(parameter_vector(params, self.config, groove),
+                                    *kernel_args(params.friction))
         self._theta_c = wedge_centres_rad(params)
         self.reset()
 
@@ -167,9 +167,16 @@ class ChainStepper:
         self.time_s, self._last_tau_out = float(parts[6][0]), float(parts[6][1])
 
     def energy_J(self, tau_in_Nm: float = 0.0) -> float:
-        """Mechanical energy of links and pulleys [J] (kinetic, element and bolt potential)."""
-        return float(ck.chain_energy(self.q, self.v, self.pulleys, self._prm,
-                                     self.input_vector(tau_in_Nm, 0.0, None, 0.0, 0.0)))
+        """Mechanical energy of links and pulleys [J] (kinetic, element and bolt potential).
+
+        ``tau_in_Nm`` has no effect: the torque enters only through Sferra's widening,
+        a prescribed geometry and no potential (kept so that old calls still work).
+        """
+        return float(ck.chain_energy(self._state(), self._model.prm))
+
+    def _state(self) -> ck.ChainState:
+        # the arrays themselves (set_state replaces them), for the kernels to update
+        return ck.ChainState(self.q, self.v, self.pulleys, self.z, self.fr_prev, self.contact)
 
     def kinetic_energy_J(self, J_in_extra_kgm2: float = 0.0) -> float:
         """Kinetic energy of the links, the pulleys and an inertia on the driver shaft [J]."""
@@ -198,11 +205,8 @@ class ChainStepper:
             rec = np.zeros((0, ck.N_RECORD))
             link_xy = np.zeros((0, self.params.n_links, 2), dtype=np.float32)
         acc = np.zeros(ck.N_ACC)
-        n_rec = ck.step_chain(
-            self.q, self.v, self.pulleys, self.z, self.fr_prev, self.contact, self._prm,
-            self._law_id, self._fp, u, dt, n_steps, rec_every, self.tracked_link, rec,
-            link_xy, rec_start, acc,
-        )
+        recording = ck.Recording(rec_every, self.tracked_link, rec, link_xy, rec_start)
+        n_rec = ck.step_chain(self._state(), self._model, u, dt, n_steps, recording, acc)
         self.time_s += n_steps * dt
         if not (np.isfinite(self.q).all() and np.isfinite(self.pulleys).all()):
             raise CosimulationError(
