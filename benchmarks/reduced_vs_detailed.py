@@ -171,11 +171,11 @@ def belt_transient() -> None:
     for ratio, tau in TRANSIENT_POINTS:
         t0 = time.perf_counter()
         op = belt.operating_point(ratio, tau, 20e3, model=2)
-        F_s = op.axial_force_driven_N
+        F_s = op.F_s_N
         r_p, _ = radii_from_ratio(ratio, params)
         lam = tau / torque_capacity_Nm(F_s, r_p, mu, beta)
         fresh = ch.DetailedBeltSource(params).thrust_ratio(ratio, lam, F_s)
-        print(f"  ratio {ratio}, {tau:.0f} N.m: F_p / F_s {op.axial_force_driver_N / 1e3:.2f} / "
+        print(f"  ratio {ratio}, {tau:.0f} N.m: F_p / F_s {op.F_p_N / 1e3:.2f} / "
               f"{F_s / 1e3:.2f} kN, lambda {lam:.3f}; kappa {op.thrust_ratio:.3f} / "
               f"{reduced.thrust_ratio(ratio, lam, F_s):.3f} / {fresh:.3f}; slip {op.slip:.3f}, "
               f"exit reached: {op.completed}; tau_out {op.transmitted_torque_Nm:.1f} / load "

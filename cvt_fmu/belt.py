@@ -1,10 +1,15 @@
 r"""Transient metal V-belt CVT: one belt element's pass through both pulleys (3.2, 3.3).
 
-Loading scenario (b) of 3.2.5: the driver pulley turns at a constant speed against
-the input torque, a load torque acts on the driven pulley, whose speed follows eq. 38.
-The run follows one element from the inlets and stops at an event: the element
-passes the exit of either pulley (``completed``), or it leaves the groove, stops or
-the integration fails.
+Loading scenario (b) of 3.2.5: the primary (the dissertation's driver) turns at a
+constant speed against the input torque, a load torque acts on the secondary (the
+driven pulley), whose speed follows eq. 38. The run follows one element from the inlets
+and stops at an event: the element passes the exit of either pulley (``completed``), or
+it leaves the groove, stops or the integration fails.
+
+Parameters and inlet states name the pulleys ``_p`` and ``_s`` (:mod:`cvt_fmu.belt_params`);
+the outputs keep the dissertation's words, which the command line and the figures print:
+the signals carry a "2" where it primes a quantity (``r2_m`` is ``r'``, :data:`SIGNAL_UNITS`),
+and the events and summaries say "driver" and "driven".
 
 Models (Appendix A):
 
@@ -21,9 +26,9 @@ assumption of 3.2.2 and 3.3.1), ``tangential_rates="material"`` negates the prin
 tangential rates of ``T`` and ``Q``.
 
 State (per pulley, eqs. 29-38 and 50-52): the element radius ``r`` on the rigid
-sheave and (driver only) its rate, the angle ``theta`` and its rate, band tension
+sheave and (primary only) its rate, the angle ``theta`` and its rate, band tension
 ``T``, element compression ``Q``, and the integrated band-element and sheave normal
-forces ``F`` and ``N``; the driven pulley speed ``omega'``; in model 3 also ``R_b``,
+forces ``F`` and ``N``; the secondary's speed ``omega'``; in model 3 also ``R_b``,
 ``gamma``, ``gamma_dot`` per pulley. The element's true pitch radius ``R`` on the
 deformed sheave is ``r`` mapped by Sferra's eq. 22 (:mod:`cvt_fmu.pulley`); the
 equations of motion are written for ``R``, and the belt-length coupling (eqs. 10,
@@ -35,7 +40,7 @@ taken from ``(R_dot, R omega_s) / sqrt(R_dot^2 + R^2 omega_s^2 + v_eps^2)``; the
 sliding speed ``v_s = R_dot sqrt(sec^2 psi + tan^2 beta)`` is evaluated in the
 equivalent non-singular form ``sqrt(R_dot^2 sec^2 beta + R^2 omega_s^2)``; the
 divisions by ``mu cos(beta_s) sin(psi)`` (eq. 29) and by the wedge factor of the
-normal equation use ``x / (x^2 + eps^2)``. Where these floors act, the driver's
+normal equation use ``x / (x^2 + eps^2)``. Where these floors act, the primary's
 torque balance is not met exactly; the result carries the residual.
 """
 
@@ -86,7 +91,7 @@ __all__ = [
 
 BeltModel = Literal[1, 2, 3]
 
-# state indices: driver, driven, band (model 3)
+# state indices: primary, secondary, band (model 3)
 _R, _RD, _TH, _THD, _T, _Q, _F, _N = range(8)
 _R2, _TH2, _THD2, _T2, _Q2, _F2, _N2, _W2 = range(8, 16)
 _RB, _GA, _GAD, _RB2, _GA2, _GAD2 = range(16, 22)
@@ -103,7 +108,7 @@ class Regularisation:
     torque_eps
         Floor of ``mu cos(beta_s) sin(psi)`` in eq. 29 [-], > 0.
     wedge_eps
-        Floor of the wedge factor dividing the driven normal equation [-], > 0.
+        Floor of the wedge factor dividing the secondary's normal equation [-], > 0.
     band_sign_lambda_s_m
         Slope of the smoothed sign of the band-element velocity (model 3) [s/m], > 0.
     unilateral_eps_N
@@ -269,13 +274,13 @@ class _BeltRhs:
         self.model, self.p, self.reg = model, p, reg
         self.element_law, self.band_law = element_law, band_law
         self.sigma = p.band_density_kg_m + p.element_density_kg_m
-        self.k_sens = pulley.radius_sensitivity(p.half_sheave_rad)
+        self.k_sens = pulley.radius_sensitivity(p.half_sheave_angle_rad)
         self.mu_a_impending = float(band_law.mu(0.0))
-        omega2 = p.driver_speed_rad_s * init.r_m / init.r2_m
+        omega2 = p.primary_speed_rad_s * init.r_p_m / init.r_s_m
         self.delta_offset = (0.0, 0.0)
         if p.deformation == "sferra_rate":
-            d1 = pulley.deformation_amplitude_rad(p.input_torque_Nm, init.r_m, init.r2_m)
-            d2 = pulley.deformation_amplitude_rad(p.load_torque_Nm, init.r2_m, init.r_m)
+            d1 = pulley.deformation_amplitude_rad(p.input_torque_Nm, init.r_p_m, init.r_s_m)
+            d2 = pulley.deformation_amplitude_rad(p.load_torque_Nm, init.r_s_m, init.r_p_m)
             self.delta_offset = (p.delta_init_rad - d1, p.delta_init_rad - d2)
         self.omega2_0 = omega2
 
@@ -283,7 +288,7 @@ class _BeltRhs:
     def sheave(self, r, r_dot, th, th_dot, torque, r_o, r_o_dot, which) -> _Sheave:
         p = self.p
         if p.deformation == "off":
-            return _Sheave(r, r_dot, 1.0, 0.0, 0.0, p.half_sheave_rad, 0.0, 0.0)
+            return _Sheave(r, r_dot, 1.0, 0.0, 0.0, p.half_sheave_angle_rad, 0.0, 0.0)
         delta = pulley.deformation_amplitude_rad(torque, r, r_o) + self.delta_offset[which]
         d_dot = pulley.deformation_amplitude_rate_rad_s(torque, r, r_o, r_dot, r_o_dot)
         thc = pulley.wedge_centre_rad(r, r_o)
@@ -293,7 +298,7 @@ class _BeltRhs:
         k = self.k_sens
         g = 1.0 - delta * k * c
         g_dot = -k * (d_dot * c - delta * s * (th_dot - thc_dot))
-        beta = p.half_sheave_rad + 0.5 * delta * c
+        beta = p.half_sheave_angle_rad + 0.5 * delta * c
         return _Sheave(r * g, r_dot * g + r * g_dot, g, g_dot, delta, beta,
                        delta * k * c, delta * k * s)
 
@@ -373,14 +378,14 @@ class _BeltRhs:
         ct2 = two.ct
         belt_torque2 = (2.0 * ct2.mu * two.sh.big_r * ct2.cos_bs * ct2.sin_psi * two.n_dot
                         * alpha2 / two.th_dot)
-        dy[_W2] = (-p.load_torque_Nm + belt_torque2) / p.driven_inertia_kgm2  # eq. 38
+        dy[_W2] = (-p.load_torque_Nm + belt_torque2) / p.J_secondary_kgm2  # eq. 38
         if not extras:
             return dy
         ct, big_r = one.ct, one.sh.big_r
         torque_residual = p.input_torque_Nm + 2.0 * ct.mu * big_r * ct.cos_bs * ct.sin_psi * (
             one.n_dot * alpha / one.th_dot)
         out = {
-            **self._signals(y, one, True, p.driver_speed_rad_s),
+            **self._signals(y, one, True, p.primary_speed_rad_s),
             **self._signals(y, two, False, self.omega2_0),
             "driven_belt_torque_Nm": belt_torque2,
             "driver_torque_residual_Nm": torque_residual,
@@ -399,7 +404,7 @@ class _BeltRhs:
         r, r_dot, th, th_dot = y[_R], y[_RD], y[_TH], y[_THD]
         tension, comp = y[_T], y[_Q]
         sh, th_ddot, ct = self.kinematics(r, r_dot, th, th_dot, p.input_torque_Nm, r2, r2_dot,
-                                          0, p.driver_speed_rad_s)
+                                          0, p.primary_speed_rad_s)
         big_r, big_r_dot = sh.big_r, sh.big_r_dot
         torque_factor = ct.mu * ct.cos_bs * ct.sin_psi
         n_dot = -p.input_torque_Nm * th_dot / (2.0 * big_r * alpha) * _inv(
@@ -477,7 +482,7 @@ class _BeltRhs:
             band = (y[_RB], y[_GAD], y[_GA]) if first else (y[_RB2], y[_GAD2], y[_GA2])
         else:
             band = (big_r, s.th_dot, s.th)
-        omega = self.p.driver_speed_rad_s if first else y[_W2]
+        omega = self.p.primary_speed_rad_s if first else y[_W2]
         radius, tension, comp, f, n = ((y[_R], y[_T], y[_Q], y[_F], y[_N]) if first
                                        else (y[_R2], y[_T2], y[_Q2], y[_F2], y[_N2]))
         sig = {
@@ -570,18 +575,19 @@ class BeltPassResult:
 
 def _initial_state(model, p: BeltCvtParameters, ic: BeltInitialConditions,
                    inlet: InletForces) -> np.ndarray:
-    w = p.driver_speed_rad_s
-    w2 = w * ic.r_m / ic.r2_m
+    w = p.primary_speed_rad_s
+    w2 = w * ic.r_p_m / ic.r_s_m
     y = np.zeros(22 if model == 3 else 16)
-    y[_R], y[_RD], y[_TH], y[_THD] = ic.r_m, ic.r_dot_m_s, ic.theta_rad, ic.theta_dot_ratio * w
-    y[_T], y[_Q] = inlet.tension_N, inlet.compression_N
-    y[_F], y[_N] = ic.band_normal_force_N, ic.normal_force_N
-    y[_R2], y[_TH2], y[_THD2] = ic.r2_m, ic.theta2_rad, ic.theta_dot_ratio * w2
-    y[_T2], y[_Q2] = inlet.tension2_N, inlet.compression2_N
-    y[_F2], y[_N2], y[_W2] = ic.band_normal_force2_N, ic.normal_force2_N, w2
+    y[_R], y[_RD], y[_TH] = ic.r_p_m, ic.r_p_dot_m_s, ic.theta_p_rad
+    y[_THD] = ic.theta_dot_ratio * w
+    y[_T], y[_Q] = inlet.tension_p_N, inlet.compression_p_N
+    y[_F], y[_N] = ic.band_normal_force_p_N, ic.normal_force_p_N
+    y[_R2], y[_TH2], y[_THD2] = ic.r_s_m, ic.theta_s_rad, ic.theta_dot_ratio * w2
+    y[_T2], y[_Q2] = inlet.tension_s_N, inlet.compression_s_N
+    y[_F2], y[_N2], y[_W2] = ic.band_normal_force_s_N, ic.normal_force_s_N, w2
     if model == 3:
-        y[_RB], y[_GA], y[_GAD] = ic.band_r_m, ic.gamma_rad, ic.gamma_dot_ratio * w
-        y[_RB2], y[_GA2], y[_GAD2] = ic.band_r2_m, ic.gamma2_rad, ic.gamma_dot_ratio * w2
+        y[_RB], y[_GA], y[_GAD] = ic.band_r_p_m, ic.gamma_p_rad, ic.gamma_dot_ratio * w
+        y[_RB2], y[_GA2], y[_GAD2] = ic.band_r_s_m, ic.gamma_s_rad, ic.gamma_dot_ratio * w2
     return y
 
 
@@ -589,16 +595,16 @@ def _events(rhs: _BeltRhs):
     p = rhs.p
     d = p.centre_distance_m
 
-    def driver_exit(t, y):
+    def primary_exit(t, y):
         return y[_TH] - wrap_angles_rad(y[_R], y[_R2], d)[0]
 
-    def driven_exit(t, y):
+    def secondary_exit(t, y):
         return y[_TH2] - wrap_angles_rad(y[_R], y[_R2], d)[1]
 
-    def driver_groove(t, y):
+    def primary_groove(t, y):
         return min(y[_R] - p.min_radius_m, p.max_radius_m - y[_R])
 
-    def driven_groove(t, y):
+    def secondary_groove(t, y):
         return min(y[_R2] - p.min_radius_m, p.max_radius_m - y[_R2])
 
     def element_stopped(t, y):
@@ -606,7 +612,7 @@ def _events(rhs: _BeltRhs):
 
     names = ["driver exit", "driven exit", "driver radius out of groove",
              "driven radius out of groove", "element stopped"]
-    funcs = [driver_exit, driven_exit, driver_groove, driven_groove, element_stopped]
+    funcs = [primary_exit, secondary_exit, primary_groove, secondary_groove, element_stopped]
     for i, f in enumerate(funcs):
         f.terminal = True
         f.direction = 1.0 if i < 2 else -1.0
@@ -626,7 +632,7 @@ def run_belt_pass(
     rtol: float = 1e-8,
     max_step_s: float = 1e-4,
 ) -> BeltPassResult:
-    """Follow one element through driver and driven wraps (3.2.5 scenario (b); 3.3).
+    """Follow one element through the primary and secondary wraps (3.2.5 scenario (b); 3.3).
 
     Parameters
     ----------
@@ -683,7 +689,7 @@ def _collect(rhs, sol, model, inlet, completed, exit_pulley, end_reason, wall) -
     meta = {"model": model, "completed": completed, "exit_pulley": exit_pulley,
             "end_reason": end_reason, "alpha_end_rad": a1, "alpha2_end_rad": a2,
             "inlet_forces_N": dict(zip(("T", "Q", "T2", "Q2"), inlet.as_tuple(), strict=True)),
-            "n_rhs": int(sol.nfev), "driven_inertia_kgm2": rhs.p.driven_inertia_kgm2}
+            "n_rhs": int(sol.nfev), "J_secondary_kgm2": rhs.p.J_secondary_kgm2}
     result = SimulationResult(sol.t, signals, dict(SIGNAL_UNITS), meta)
     return BeltPassResult(result, completed, exit_pulley, end_reason, float(sol.t[-1]), wall,
                           meta)
@@ -701,8 +707,8 @@ class InletObjective:
     negative_forces
         Sum over ``T, Q, T', Q'`` of ``max(0, -min over the pass) / 1000 N``.
     load_mismatch
-        ``load_error^2``, with ``load_error = (mean driven belt torque - load torque) /
-        load torque``: the driven pulley meets the load torque on average over the pass
+        ``load_error^2``, with ``load_error = (mean secondary belt torque - load torque) /
+        load torque``: the secondary meets the load torque on average over the pass
         (its speed returns to its start). The signed ``load_error`` is the residual the
         least-squares shooting uses.
     negative_wedge
@@ -721,8 +727,8 @@ class InletObjective:
         return self.incomplete + self.negative_forces + self.load_mismatch + self.negative_wedge
 
 
-def _mean_driven_torque(passed: BeltPassResult, load_torque_Nm: float) -> float:
-    """Time-mean torque of the belt on the driven pulley [N.m], exactly from eq. 38.
+def _mean_secondary_torque(passed: BeltPassResult, load_torque_Nm: float) -> float:
+    """Time-mean torque of the belt on the secondary [N.m], exactly from eq. 38.
 
     ``I' omega'_dot = -tau_l + tau_belt`` integrates to ``mean(tau_belt) = tau_l +
     I' (omega'_end - omega'_0) / t_end``: smooth in the inlet forces, unlike a
@@ -733,7 +739,7 @@ def _mean_driven_torque(passed: BeltPassResult, load_torque_Nm: float) -> float:
     if t_end <= 0.0:
         return float(res["driven_belt_torque_Nm"][0])
     w2 = res["omega2_rad_s"]
-    return float(load_torque_Nm + passed.meta["driven_inertia_kgm2"] * (w2[-1] - w2[0]) / t_end)
+    return float(load_torque_Nm + passed.meta["J_secondary_kgm2"] * (w2[-1] - w2[0]) / t_end)
 
 
 def inlet_objective(passed: BeltPassResult, load_torque_Nm: float, *,
@@ -743,7 +749,7 @@ def inlet_objective(passed: BeltPassResult, load_torque_Nm: float, *,
     incomplete = 0.0 if passed.completed else 10.0 + 10.0 * (1.0 - min(passed.wrap_fraction(), 1))
     negative = sum(max(0.0, -float(np.min(res[k]))) / 1000.0
                    for k in ("T_N", "Q_N", "T2_N", "Q2_N"))
-    mean_torque = _mean_driven_torque(passed, load_torque_Nm)
+    mean_torque = _mean_secondary_torque(passed, load_torque_Nm)
     load = max(load_torque_Nm, 1e-9)
     error = (mean_torque - load_torque_Nm) / load
     wedge = 0.0
@@ -783,8 +789,8 @@ class _SearchBudgetSpent(Exception):
     pass
 
 
-InletUnknown = Literal["tension_N", "compression_N", "tension2_N", "compression2_N"]
-_INLET_NAMES = ("tension_N", "compression_N", "tension2_N", "compression2_N")
+InletUnknown = Literal["tension_p_N", "compression_p_N", "tension_s_N", "compression_s_N"]
+_INLET_NAMES = ("tension_p_N", "compression_p_N", "tension_s_N", "compression_s_N")
 
 
 def solve_inlet_forces(
@@ -807,11 +813,11 @@ def solve_inlet_forces(
     Minimises :class:`InletObjective` over the forces named in ``unknowns`` (the others
     stay at ``start``), each within ``bounds_N``:
 
-    ``"least_squares"`` (default unknowns: the driven inlet tension ``T'`` alone;
+    ``"least_squares"`` (default unknowns: the secondary inlet tension ``T'`` alone;
     ``T, Q, T'`` for model 3)
         shooting from ``start`` with ``scipy.optimize.least_squares`` on the residuals
-        ``[incomplete, negative_forces, load_error, negative_wedge]``; the driver's
-        motion does not depend on the driven pulley's, so ``T'`` alone can close the
+        ``[incomplete, negative_forces, load_error, negative_wedge]``; the primary's
+        motion does not depend on the secondary's, so ``T'`` alone can close the
         load equation; passes at rtol 1e-7 keep the residual smooth.
     ``"differential_evolution"`` (default unknowns: all four)
         seeded global search of the box on the objective's total, passes at rtol 1e-5.
@@ -866,9 +872,9 @@ def _unknown_index(method: str, model: BeltModel,
         raise ParameterError(f"method = {method!r}; valid: 'differential_evolution', "
                              "'least_squares'")
     if unknowns is None and method == "least_squares":
-        # model 3's driver compression turns negative at design_variables.m's T, Q
-        unknowns = ("tension2_N",) if model != 3 else ("tension_N", "compression_N",
-                                                        "tension2_N")
+        # model 3's primary compression turns negative at design_variables.m's T, Q
+        unknowns = ("tension_s_N",) if model != 3 else ("tension_p_N", "compression_p_N",
+                                                        "tension_s_N")
     elif unknowns is None:
         unknowns = _INLET_NAMES
     bad = [u for u in unknowns if u not in _INLET_NAMES]
@@ -908,15 +914,16 @@ class OperatingPoint:
     torque_in_Nm, load_torque_Nm
         The torques the pass ran with [N.m].
     transmitted_torque_Nm
-        Time-mean torque the belt put on the driven pulley (eq. 38's friction term) [N.m].
-    axial_force_driver_N, axial_force_driven_N
-        Time-means of eqs. 28 and 37 over the pass [N].
+        Time-mean torque the belt put on the secondary (eq. 38's friction term) [N.m].
+    F_p_N, F_s_N
+        Time-means of the axial forces on the primary and the secondary, eqs. 28 and 37,
+        over the pass [N].
     thrust_ratio
-        ``axial_force_driver_N / axial_force_driven_N`` [-].
+        ``F_p_N / F_s_N`` [-].
     slip
         ``1 - (omega' r') / (omega r)`` from pass-mean speeds and rigid-sheave radii [-].
     torque_capacity_Nm
-        :func:`cvt_fmu.pulley.torque_capacity_Nm` of the driven pulley at ``clamping_force_N``
+        :func:`cvt_fmu.pulley.torque_capacity_Nm` of the secondary at ``clamping_force_N``
         (element-pulley ``mu`` at its gross-slip level) [N.m].
     completed
         Whether the pass reached an exit (the averages are over what was simulated).
@@ -926,8 +933,8 @@ class OperatingPoint:
     torque_in_Nm: float
     load_torque_Nm: float
     transmitted_torque_Nm: float
-    axial_force_driver_N: float
-    axial_force_driven_N: float
+    F_p_N: float
+    F_s_N: float
     thrust_ratio: float
     slip: float
     torque_capacity_Nm: float
@@ -950,10 +957,10 @@ def operating_point(
 
     What it computes: the belt length of Appendix A's starting geometry fixes ``r`` and
     ``r'`` for ``ratio``; the pass runs scenario (b) with ``torque_in_Nm`` on the
-    driver and ``load_torque_Nm`` (default ``ratio * torque_in_Nm``, a lossless demand)
-    on the driven pulley, from ``inlet`` (default design_variables.m scaled by
-    ``torque_in_Nm / 200 N.m``); with ``solve_inlet`` the driven tension is first shot
-    (:func:`solve_inlet_forces`, least squares, ~15 passes) so that the driven pulley
+    primary and ``load_torque_Nm`` (default ``ratio * torque_in_Nm``, a lossless demand)
+    on the secondary, from ``inlet`` (default design_variables.m scaled by
+    ``torque_in_Nm / 200 N.m``); with ``solve_inlet`` the secondary's tension is first shot
+    (:func:`solve_inlet_forces`, least squares, ~15 passes) so that the secondary
     meets the load on average. Axial forces are outputs of scenario (b), so
     ``clamping_force_N`` does not drive the pass: it only sets ``torque_capacity_Nm``.
     The averages are over one element's pass, not a steady state; see docs/belt.md.
@@ -962,11 +969,11 @@ def operating_point(
     check_range("torque_in_Nm", torque_in_Nm, low=0.0, high=5000.0, unit="N.m")
     check_range("clamping_force_N", clamping_force_N, low=0.0, high=1e6, unit="N")
     ic = APPENDIX_A_INITIAL_CONDITIONS
-    length = open_belt_length_m(ic.r_m, ic.r2_m, params.centre_distance_m)
+    length = open_belt_length_m(ic.r_p_m, ic.r_s_m, params.centre_distance_m)
     r = primary_radius_m(ratio, length, params.centre_distance_m)
     r2 = ratio * r
-    band_gap = ic.band_r_m - ic.r_m
-    initial = _replace(ic, r_m=r, r2_m=r2, band_r_m=r + band_gap, band_r2_m=r2 + band_gap)
+    band_gap = ic.band_r_p_m - ic.r_p_m
+    initial = _replace(ic, r_p_m=r, r_s_m=r2, band_r_p_m=r + band_gap, band_r_s_m=r2 + band_gap)
     load = ratio * torque_in_Nm if load_torque_Nm is None else load_torque_Nm
     p = _replace(params, input_torque_Nm=torque_in_Nm, load_torque_Nm=load)
     if inlet is None:
@@ -984,10 +991,10 @@ def operating_point(
         return float(np.trapezoid(res[name], t) / t[-1]) if t[-1] > 0 else float(res[name][0])
 
     fp, fs = mean("axial_force_N"), mean("axial_force2_N")
-    slip = 1.0 - mean("omega2_rad_s") * mean("r2_m") / (p.driver_speed_rad_s * mean("r_m"))
+    slip = 1.0 - mean("omega2_rad_s") * mean("r2_m") / (p.primary_speed_rad_s * mean("r_m"))
     element_law, _ = default_friction(model)
     mu_gross = fr.kinetic_limit_mu(element_law)
-    capacity = pulley.torque_capacity_Nm(clamping_force_N, r2, mu_gross, p.half_sheave_rad)
-    transmitted = float(_mean_driven_torque(passed, load))
+    capacity = pulley.torque_capacity_Nm(clamping_force_N, r2, mu_gross, p.half_sheave_angle_rad)
+    transmitted = float(_mean_secondary_torque(passed, load))
     return OperatingPoint(ratio, torque_in_Nm, load, transmitted, fp, fs,
                           fp / fs if fs != 0 else math.inf, slip, capacity, passed.completed)

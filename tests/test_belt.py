@@ -28,7 +28,7 @@ from cvt_fmu.belt_params import (
 from cvt_fmu.errors import ParameterError
 from cvt_fmu.geometry import wrap_angles_rad
 
-BETA0 = APPENDIX_A_INPUT_DATA.half_sheave_rad
+BETA0 = APPENDIX_A_INPUT_DATA.half_sheave_angle_rad
 
 
 @pytest.fixture(scope="module")
@@ -245,17 +245,17 @@ def _driven_inlet_tension_bound_N(mu_max):
     """
     p, ic = APPENDIX_A_INPUT_DATA, APPENDIX_A_INITIAL_CONDITIONS
     sigma = p.band_density_kg_m + p.element_density_kg_m
-    v2 = ic.r2_m * ic.theta_dot_ratio * p.driver_speed_rad_s * ic.r_m / ic.r2_m
-    alpha2 = wrap_angles_rad(ic.r_m, ic.r2_m, p.centre_distance_m)[1]
-    wedge = p.load_torque_Nm / (mu_max * ic.r2_m * alpha2)  # 2 dN'/dtheta
-    return DESIGN_VARIABLES_M.compression2_N + sigma * v2**2 + math.sin(BETA0) * wedge
+    v2 = ic.r_s_m * ic.theta_dot_ratio * p.primary_speed_rad_s * ic.r_p_m / ic.r_s_m
+    alpha2 = wrap_angles_rad(ic.r_p_m, ic.r_s_m, p.centre_distance_m)[1]
+    wedge = p.load_torque_Nm / (mu_max * ic.r_s_m * alpha2)  # 2 dN'/dtheta
+    return DESIGN_VARIABLES_M.compression_s_N + sigma * v2**2 + math.sin(BETA0) * wedge
 
 
 def test_design_variables_cannot_carry_the_load_on_the_driven_pulley(passes):
     # T2_init = 578 N lies > 1 kN below the bound (1830 N with mu_max = 0.45, above the
     # peak of every Appendix A law; 1950 N with model 1's 0.25): with
     # T' - Q' below sigma v'^2 the sheaves would have to pull on the belt
-    assert DESIGN_VARIABLES_M.tension2_N < _driven_inlet_tension_bound_N(0.45) - 1000.0
+    assert DESIGN_VARIABLES_M.tension_s_N < _driven_inlet_tension_bound_N(0.45) - 1000.0
     for m in (1, 2):
         res = passes[m].result
         sigma = APPENDIX_A_INPUT_DATA.band_density_kg_m + APPENDIX_A_INPUT_DATA.element_density_kg_m
@@ -290,35 +290,35 @@ def test_operating_point_meets_the_demanded_torque_after_shooting():
     assert op.completed
     # the shot driven tension makes the belt carry the load on average
     assert op.transmitted_torque_Nm == pytest.approx(300.0, rel=1e-3)
-    assert op.axial_force_driver_N > 0.0 and op.axial_force_driven_N > 0.0
-    assert op.thrust_ratio == pytest.approx(op.axial_force_driver_N / op.axial_force_driven_N)
+    assert op.F_p_N > 0.0 and op.F_s_N > 0.0
+    assert op.thrust_ratio == pytest.approx(op.F_p_N / op.F_s_N)
 
 
 # -- bad input -----------------------------------------------------------------------------
 def test_bad_parameters_name_the_parameter_and_range():
-    with pytest.raises(ParameterError, match="half_sheave_rad"):
-        BeltCvtParameters(half_sheave_rad=1.0)
+    with pytest.raises(ParameterError, match="half_sheave_angle_rad"):
+        BeltCvtParameters(half_sheave_angle_rad=1.0)
     with pytest.raises(ParameterError, match="deformation"):
         BeltCvtParameters(deformation="bent")
     with pytest.raises(ParameterError, match="tangential_rates"):
         BeltCvtParameters(tangential_rates="backwards")
     with pytest.raises(ParameterError, match="unilateral_eps_N"):
         Regularisation(unilateral_eps_N=0.0)
-    with pytest.raises(ParameterError, match="tension_N"):
+    with pytest.raises(ParameterError, match="tension_p_N"):
         InletForces(-1.0, 0.0, 0.0, 0.0)
     with pytest.raises(ParameterError, match="model"):
         run_belt_pass(model=4)
     with pytest.raises(ParameterError, match="v_eps_m_s"):
         Regularisation(v_eps_m_s=0.0)
-    with pytest.raises(ParameterError, match="r_m"):
-        dataclasses.replace(APPENDIX_A_INITIAL_CONDITIONS, r_m=-0.1)
+    with pytest.raises(ParameterError, match="r_p_m"):
+        dataclasses.replace(APPENDIX_A_INITIAL_CONDITIONS, r_p_m=-0.1)
 
 
 def test_presets_carry_appendix_a_numbers():
     p, ic, dv = APPENDIX_A_INPUT_DATA, APPENDIX_A_INITIAL_CONDITIONS, DESIGN_VARIABLES_M
-    assert p.driver_speed_rad_s == pytest.approx(2000 * math.pi / 30)
+    assert p.primary_speed_rad_s == pytest.approx(2000 * math.pi / 30)
     assert (p.input_torque_Nm, p.load_torque_Nm) == (200.0, 100.0)
-    assert ic.r_m == pytest.approx(0.0762) and ic.r2_m == pytest.approx(0.1143)
+    assert ic.r_p_m == pytest.approx(0.0762) and ic.r_s_m == pytest.approx(0.1143)
     assert dv.as_tuple() == (2019.0, 1461.0, 578.0, 802.0)
 
 
@@ -390,6 +390,6 @@ def test_shooting_finds_inlet_forces_that_meet_the_load():
     w2 = passed.result["omega2_rad_s"]
     assert w2[-1] == pytest.approx(w2[0], rel=1e-4)
     # only the driven tension moved from design_variables.m, above the analytic bound
-    assert sol.inlet.tension2_N > _driven_inlet_tension_bound_N(0.25)
-    assert sol.inlet.tension_N == DESIGN_VARIABLES_M.tension_N
-    assert sol.inlet.compression2_N == DESIGN_VARIABLES_M.compression2_N
+    assert sol.inlet.tension_s_N > _driven_inlet_tension_bound_N(0.25)
+    assert sol.inlet.tension_p_N == DESIGN_VARIABLES_M.tension_p_N
+    assert sol.inlet.compression_s_N == DESIGN_VARIABLES_M.compression_s_N

@@ -219,7 +219,7 @@ def write_doc_figures(out_dir: str | Path, *, solved_driven_tension_N: float = 2
                                       "Half-sheave angle", [("beta{s}_rad", "")],
                                       "beta [deg]", 57.29577951308232))
     solved = run_belt_pass(model=1, inlet=dataclasses.replace(
-        DESIGN_VARIABLES_M, tension2_N=solved_driven_tension_N))
+        DESIGN_VARIABLES_M, tension_s_N=solved_driven_tension_N))
     paths.append(write_driven_balance_figure(
         {"design_variables.m": passes[1],
          f"T' = {solved_driven_tension_N:.0f} N (solved)": solved}, out,
