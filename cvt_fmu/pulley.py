@@ -21,8 +21,11 @@ varies sinusoidally around the wrap and the belt, axially rigid, sits at a radiu
 largest and ``R`` smallest there; 5.3's text calls it the minimum of the sheave angle,
 docs/belt.md), ``Delta`` the peak-to-peak variation of the half-sheave angle [rad].
 
-Every function is plain float math (``math`` only, no calls between them), so that
-``numba.njit`` compiles each of them unchanged; they are equally valid on numpy arrays where noted.
+Every function is plain float math (``math`` only), so that ``numba.njit`` compiles each
+of them unchanged; they are equally valid on numpy arrays where noted. Eq. 22's ``K``
+(:func:`radius_sensitivity`) and eq. 20's ``Delta`` (:func:`deformation_amplitude_rad`)
+are written once and called by the functions that need them: both are marked with
+numba's ``register_jitable``, so a compiled caller compiles them in.
 ``delta_rad = 0`` switches the deformation off: then ``beta = beta0`` and ``R = r``
 exactly.
 
@@ -36,6 +39,8 @@ radii change); :func:`eq23_pitch_radius_rate_m_s` is eq. 23 as printed.
 from __future__ import annotations
 
 import math
+
+from numba.extending import register_jitable
 
 __all__ = [
     "SFERRA_DELTA_COEFF_RAD_PER_NM",
@@ -111,6 +116,7 @@ def axial_opening_m(
     return 2.0 * r_m * math.tan(0.5 * delta_max_rad * math.cos(theta_rad - theta_c_rad))
 
 
+@register_jitable
 def deformation_amplitude_rad(torque_Nm: float, r_m: float, r_other_m: float) -> float:
     """Sferra's amplitude ``Delta`` [rad] of the groove-angle variation, eq. 20.
 
@@ -128,9 +134,7 @@ def deformation_amplitude_rate_rad_s(
     torque_Nm: float, r_m: float, r_other_m: float, r_dot_m_s: float, r_other_dot_m_s: float
 ) -> float:
     """Time derivative of :func:`deformation_amplitude_rad` at constant torque [rad/s]."""
-    delta = SFERRA_DELTA_COEFF_RAD_PER_NM * abs(torque_Nm) / (r_m / r_other_m) ** (
-        SFERRA_RATIO_EXPONENT
-    )
+    delta = deformation_amplitude_rad(torque_Nm, r_m, r_other_m)
     return -SFERRA_RATIO_EXPONENT * delta * (r_dot_m_s / r_m - r_other_dot_m_s / r_other_m)
 
 
@@ -173,6 +177,7 @@ def torque_capacity_Nm(
     return 2.0 * mu * clamping_force_N * radius_m / math.cos(half_sheave_angle_rad)
 
 
+@register_jitable
 def radius_sensitivity(beta0_rad: float) -> float:
     """``K = (1 + cos^2 beta0) / sin(2 beta0)`` of eqs. 22-23 [-].
 
@@ -186,7 +191,7 @@ def deformed_pitch_radius_m(
     r_m: float, theta_rad: float, theta_c_rad: float, delta_max_rad: float, beta0_rad: float
 ) -> float:
     """Belt pitch radius ``R`` [m] on the deformed sheave, linearised eq. 22."""
-    k = (1.0 + math.cos(beta0_rad) ** 2) / math.sin(2.0 * beta0_rad)
+    k = radius_sensitivity(beta0_rad)
     phase = theta_rad - theta_c_rad
     return r_m * (1.0 - delta_max_rad * k * math.cos(phase))
 
@@ -215,7 +220,7 @@ def deformed_pitch_radius_rate_m_s(
     ``R_dot = r_dot (1 - Delta K cos(phase)) - r K (Delta_dot cos(phase)
     - Delta sin(phase) (theta_dot - theta_c_dot))`` with ``phase = theta - theta_c``.
     """
-    k = (1.0 + math.cos(beta0_rad) ** 2) / math.sin(2.0 * beta0_rad)
+    k = radius_sensitivity(beta0_rad)
     phase = theta_rad - theta_c_rad
     c, s = math.cos(phase), math.sin(phase)
     d_shape = delta_dot_rad_s * c - delta_max_rad * s * (theta_dot_rad_s - theta_c_dot_rad_s)
@@ -233,7 +238,7 @@ def eq23_pitch_radius_rate_m_s(
     beta0_rad: float,
 ) -> float:
     """Eq. 23 as printed: ``R r_dot / r - omega R Delta K cos(theta - theta_c + pi/2)``."""
-    k = (1.0 + math.cos(beta0_rad) ** 2) / math.sin(2.0 * beta0_rad)
+    k = radius_sensitivity(beta0_rad)
     return big_r_m * r_dot_m_s / r_m - omega_rad_s * big_r_m * delta_max_rad * k * math.cos(
         theta_rad - theta_c_rad + 0.5 * math.pi
     )
