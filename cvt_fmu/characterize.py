@@ -32,16 +32,15 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal, Protocol
 
 import numpy as np
-from scipy.optimize import brentq
 
+from .chain.rig import chain_carried_torque_Nm, chain_rig_layout, rig_formula_Nm
+from .chain.thrust import chain_zero_shift_thrust
 from .errors import ParameterError, check_range
-from .friction import gross_slip_mu
-from .pulley import torque_capacity_Nm
 from .variator import (
     COMPACT_CAR_CHAIN,
     COMPACT_CAR_PUSH_BELT,
@@ -49,7 +48,6 @@ from .variator import (
     TABLE_5_4_BELT,
     ThrustRatioMap,
     VariatorParameters,
-    radii_from_ratio,
     thrust_ratio_literature,
 )
 
@@ -260,16 +258,12 @@ class DetailedChainSource:
 
     def torque_capacity_Nm(self, ratio_geom: float, F_s_N: float) -> float:
         """``T_max``: the reduced model's capacity at ``(ratio, F_s)`` with this factor."""
-        from . import chain
-
         key = (ratio_geom, F_s_N)
         if key not in self.capacity_factors:  # not asked yet (characterize asks first)
             self.capacity_factors[key] = self.capacity_factor(ratio_geom, F_s_N)
         factor = self.capacity_factors[key]
-        base = chain.APPENDIX_C_CONFIGURATION
-        r_p, _ = radii_from_ratio(ratio_geom, self.params)
-        return (1.0 if factor is None else factor) * torque_capacity_Nm(
-            F_s_N, r_p, gross_slip_mu(base.friction), base.beta0_rad)
+        return (1.0 if factor is None else factor) * rig_formula_Nm(self.params, ratio_geom,
+                                                                    F_s_N)
 
     def thrust_ratio(self, ratio_geom, torque_ratio, F_s_N):
         key = (ratio_geom, torque_ratio, F_s_N)
@@ -316,8 +310,6 @@ class DetailedChainSource:
         return float(lost / m["T_max_Nm"])
 
     def capacity_factor(self, ratio_geom, F_s_N):
-        from . import chain
-
         trials: list = []
         t0 = time.perf_counter()
         self.capacity_factors[(ratio_geom, F_s_N)] = None  # until answered
@@ -327,10 +319,7 @@ class DetailedChainSource:
         except Exception as exc:  # the multibody set-up refuses, or nothing is carried
             self.declined.append((ratio_geom, math.nan, F_s_N, f"{type(exc).__name__}: {exc}"))
             return None
-        cfg = chain.APPENDIX_C_CONFIGURATION
-        r_p = radii_from_ratio(ratio_geom, self.params)[0]
-        formula = torque_capacity_Nm(F_s_N, r_p, gross_slip_mu(cfg.friction), cfg.beta0_rad)
-        factor = carried / formula
+        factor = carried / rig_formula_Nm(self.params, ratio_geom, F_s_N)
         held = [o for tau, _, o in trials if -o.tau_chain_in_Nm >= 0.9 * tau and tau > 0]
         self.capacity_measured.append({
             "ratio_geom": ratio_geom, "F_s_N": F_s_N, "carried_Nm": carried,
@@ -342,290 +331,6 @@ class DetailedChainSource:
             return None
         self.capacity_factors[(ratio_geom, F_s_N)] = float(factor)
         return float(factor)
-
-
-def chain_rig_layout(
-    params: VariatorParameters, ratio_geom: float, F_s_N: float, *, base=None,
-) -> tuple:
-    """The multibody rig laid on the preset's running radii, pretensioned for ``F_s_N``.
-
-    The chain ``base`` (default Appendix C's links, bolts, friction and sheave angle,
-    ``chain.APPENDIX_C_CONFIGURATION``) on the radii ``radii_from_ratio(ratio_geom,
-    params)`` at the preset's centre distance, with as many of its links as fit the path
-    and its force elements stretched so that the chain's tension ``T0 = 2 F_s tan(beta) /
-    wrap_s`` (the frictionless wedge balance of the secondary) is the pretension. (The
-    rig's own 34 links on this 1.60 m path would start with a 17 mm gap in every element,
-    ~1.6 kN of pretension whatever the clamping.)
-
-    Returns
-    -------
-    tuple
-        ``(config, layout)``; ``layout`` holds ``path_m``, ``wrap_p_rad``, ``wrap_s_rad``,
-        ``tension_N``, ``thrust_ratio`` (``wrap_s / wrap_p``: the ``F_s / F_p`` at which
-        both wedges balance the same tension at zero torque) and ``closure_m`` (the bolt
-        compression of that tension, ``F_s / K_b`` per link of the secondary wrap).
-
-    Raises
-    ------
-    ValueError
-        When the pretension would stretch each element more than half its pitch.
-    """
-    from . import chain
-
-    base = chain.APPENDIX_C_CONFIGURATION if base is None else base
-    r_p, r_s = radii_from_ratio(ratio_geom, params)
-    geo = replace(base, driver_radius_m=r_p, driven_radius_m=r_s,
-                  center_distance_m=params.centre_distance_m, n_links=4)
-    path = chain.layout.path_length_m(r_p, r_s, geo.center_distance_m)
-    n = int(path // base.link_length_m)
-    _, _, wrap_p, wrap_s = chain.layout.wrap_geometry(r_p, r_s, geo.center_distance_m)
-    tension = 2.0 * F_s_N * math.tan(geo.beta0_rad) / wrap_s
-    stretch = base.clearance.stretch_m(tension)
-    if stretch > 0.5 * path / n:
-        raise ValueError(f"the chain's pretension {tension:.0f} N would stretch each link "
-                         f"element {stretch * 1e3:.1f} mm, more than half its pitch")
-    cfg = replace(geo, n_links=n, link_length_m=path / n - stretch)
-    links_in_wrap = wrap_s * r_s / (path / n)
-    return cfg, {
-        "path_m": path, "wrap_p_rad": wrap_p, "wrap_s_rad": wrap_s, "tension_N": tension,
-        "thrust_ratio": wrap_s / wrap_p,
-        "closure_m": F_s_N / links_in_wrap / cfg.bolt_stiffness_N_m,
-    }
-
-
-def _chain_shift_rate(cfg, ratio_start: float, tau_in_Nm: float, F_s_N: float, k: float, *,
-                      w_out_rad_s: float, settle_s: float, window_s: float,
-                      n_sub: int) -> dict:
-    """One run at ``F_p = k F_s``: settle, then the ratio's rate over the window.
-
-    The rate is the least-squares slope of the running ratio ``r_s / r_p`` over ``n_sub``
-    equal sub-windows of ``window_s`` (each a mean over its interval); the other outputs
-    are means over the whole window. Where the chain leaves a groove (no link in contact
-    on it in a sub-window, settling included) the run stops there and the rate is
-    infinite: ``+inf`` if it left the primary (the ratio ran up), ``-inf`` if the
-    secondary.
-    """
-    from . import chain
-
-    stepper = chain.ChainStepper(cfg, groove="clamped",
-                                 initial_driver_speed_rad_s=w_out_rad_s * ratio_start)
-    F_p_N = k * F_s_N
-    dt = window_s / n_sub
-    n_settle = max(1, round(settle_s / dt))
-    # settle and window in steps of dt, watching for a groove without a link in contact
-    # (the chain fell through it; what follows is no running state)
-    lost = 0.0
-    outs = []
-    for j in range(n_settle + n_sub):
-        o = stepper.advance(settle_s / n_settle if j < n_settle else dt, tau_in_Nm,
-                            w_out_rad_s=w_out_rad_s, F_p_N=F_p_N, F_s_N=F_s_N)
-        if j >= n_settle:
-            outs.append(o)
-        if o.r_p_m <= 0.0 or o.r_s_m <= 0.0:
-            lost = math.inf if o.r_p_m <= 0.0 else -math.inf
-            break
-    if lost:
-        # the chain left a groove: the ratio ran away (up if it left the primary)
-        outs = [o]
-        ratios = np.full(1, math.nan)
-        rate = lost
-    else:
-        ratios = np.array([o.r_s_m / o.r_p_m for o in outs])
-        t = (np.arange(n_sub) + 0.5) * dt
-        rate = float(np.polyfit(t, ratios, 1)[0])
-
-    def mean(name):
-        return float(np.mean([getattr(o, name) for o in outs]))
-
-    r_p, r_s, w_in = mean("r_p_m"), mean("r_s_m"), mean("w_in_mean_rad_s")
-    return {
-        "k": k, "rate_per_s": rate, "ratio_run": float(np.mean(ratios)),
-        "r_p_run_m": r_p, "r_s_run_m": r_s, "w_in_rad_s": w_in,
-        "w_out_rad_s": mean("w_out_mean_rad_s"),
-        "slip": 1.0 - (w_out_rad_s * r_s) / (w_in * r_p) if w_in > 0.0 and r_p > 0.0 else math.nan,
-        "tau_out_Nm": mean("tau_out_Nm"), "tau_chain_in_Nm": mean("tau_chain_in_Nm"),
-        "F_axial_p_N": mean("F_axial_p_N"), "F_axial_s_N": mean("F_axial_s_N"),
-    }
-
-
-def chain_zero_shift_thrust(
-    params: VariatorParameters,
-    ratio_geom: float,
-    tau_in_Nm: float,
-    F_s_N: float,
-    *,
-    w_out_rad_s: float = 20.0,
-    settle_s: float = 0.3,
-    window_s: float = 0.2,
-    n_sub: int = 4,
-    rate_tolerance_per_s: float = 0.003,
-    k_bracket: tuple[float, float] = (0.2, 3.0),
-    k_max: float = 5.0,
-    k_resolution: float = 1e-4,
-    max_iterations: int = 20,
-    base=None,
-) -> dict:
-    """The primary force that holds ``ratio_geom`` at ``tau_in_Nm``: zero shift rate.
-
-    What Ide et al. do on a rig: both sheaves force-controlled (``groove="clamped"``),
-    the secondary with ``F_s``, the primary with ``F_p = k F_s``, the driven speed imposed,
-    the input torque applied. Each evaluation lays the rig's chain afresh
-    (:func:`chain_rig_layout`, the driver's inertia 0.02 kg m2: it only sets how fast the
-    driver's speed settles), runs ``settle_s`` and measures the running ratio's rate
-    over the next ``window_s`` (:func:`_chain_shift_rate`); it rises (the secondary wins,
-    ratio up) at small ``k`` and falls at large ``k``. The thrust ratio ``kappa`` is the
-    ``k`` of zero rate, found by Brent's method (``scipy.optimize.brentq``) on
-    ``k_bracket`` (widened once to ``k_max`` if the ratio still rises at its upper end)
-    until ``|rate| < rate_tolerance_per_s``. Where the bracket shrinks below
-    ``k_resolution`` (or ``max_iterations`` runs pass) without that, the rate jumps across
-    the bracket (e.g. from a chain lost on the primary to a ratio running down): no
-    ``k`` holds the ratio, the point is not converged (``kappa`` None, ``reason``).
-    Every run starts from the same lay-out, so the search is deterministic.
-
-    Returns
-    -------
-    dict
-        ``kappa`` (None unless converged), ``converged``, ``reason`` (why not, else
-        ""), ``rate_per_s`` (of the last evaluation), ``ratio_run``, ``r_p_run_m``,
-        ``r_s_run_m``, ``slip``, ``tau_out_Nm``, ``tau_chain_in_Nm``, ``w_in_rad_s``,
-        ``w_out_rad_s``, ``F_axial_p_N``, ``F_axial_s_N`` (of the run at ``kappa``),
-        ``evaluations``, ``bracket_rates``, ``trace`` (every ``(k, rate)``) and the inputs.
-    """
-    cfg, _ = chain_rig_layout(params, ratio_geom, F_s_N, base=base)
-    cfg = replace(cfg, driver_inertia_kgm2=0.02)
-    kw = dict(w_out_rad_s=w_out_rad_s, settle_s=settle_s, window_s=window_s, n_sub=n_sub)
-
-    def run(k):
-        return _chain_shift_rate(cfg, ratio_geom, tau_in_Nm, F_s_N, k, **kw)
-
-    lo, hi = k_bracket
-    r_lo, r_hi = run(lo), run(hi)
-    f_lo, f_hi = r_lo["rate_per_s"], r_hi["rate_per_s"]
-    trace = [(lo, f_lo), (hi, f_hi)]
-    if f_hi > 0.0 and k_max > hi:  # the ratio still rises: widen the bracket once
-        lo, r_lo, f_lo = hi, r_hi, f_hi
-        hi = k_max
-        r_hi = run(hi)
-        f_hi = r_hi["rate_per_s"]
-        trace.append((hi, f_hi))
-    result = {"ratio_geom": ratio_geom, "tau_in_Nm": tau_in_Nm, "F_s_N": F_s_N,
-              "bracket_rates": (f_lo, f_hi), "evaluations": len(trace), "trace": trace}
-    if not f_lo > 0.0 > f_hi:  # (nan fails too)
-        best = min((r_lo, r_hi), key=lambda r: abs(r["rate_per_s"]))
-        return {**result, **best, "kappa": None, "converged": False,
-                "reason": f"no bracket: rate {f_lo:+.3f} /s at k = {lo:g}, "
-                          f"{f_hi:+.3f} /s at k = {hi:g}"}
-    runs = [r_lo, r_hi]
-
-    class _Held(Exception):
-        pass
-
-    known = {lo: f_lo, hi: f_hi}  # brentq asks for the ends first
-
-    def rate(k):
-        if k in known:
-            return float(np.clip(known[k], -1e3, 1e3))
-        r = run(k)
-        runs.append(r)
-        trace.append((k, r["rate_per_s"]))
-        if abs(r["rate_per_s"]) < rate_tolerance_per_s:
-            raise _Held
-        # a lost chain (infinite rate) as a large finite one, for the root finder
-        return float(np.clip(r["rate_per_s"], -1e3, 1e3))
-
-    try:
-        brentq(rate, lo, hi, xtol=k_resolution, maxiter=max_iterations)
-    except _Held:
-        pass
-    except RuntimeError:  # brentq's "failed to converge after maxiter"
-        pass
-    r = runs[-1] if abs(runs[-1]["rate_per_s"]) < rate_tolerance_per_s else min(
-        runs, key=lambda r: abs(r["rate_per_s"]))
-    result["evaluations"] = len(trace)
-    converged = abs(r["rate_per_s"]) < rate_tolerance_per_s
-    reason = ""
-    if not converged:
-        up = max((t for t in trace if t[1] > 0.0), key=lambda t: t[0])
-        down = min((t for t in trace if t[1] < 0.0), key=lambda t: t[0])
-        reason = (f"no zero shift rate in {len(trace)} runs: the rate jumps from "
-                  f"{up[1]:+.3f} /s at k = {up[0]:.4f} to {down[1]:+.3f} /s at "
-                  f"k = {down[0]:.4f}")
-    return {**result, **r, "kappa": r["k"] if converged else None, "converged": converged,
-            "reason": reason}
-
-
-def chain_carried_torque_Nm(
-    params: VariatorParameters,
-    ratio_geom: float,
-    F_s_N: float,
-    *,
-    fraction: float = 0.9,
-    iterations: int = 7,
-    duration_s: float = 1.0,
-    window_s: float = 0.5,
-    base=None,
-    record: list | None = None,
-) -> float:
-    """The largest input torque [N m] the multibody chain carries at clamping ``F_s_N``.
-
-    The rig (:func:`chain_rig_layout`: ``base``'s links, bolts, friction and sheave angle
-    on the running radii ``radii_from_ratio(ratio_geom, params)`` at the preset's centre
-    distance, pretensioned for ``F_s_N``; the base's own driver inertia) in
-    :func:`cvt_fmu.chain.clamped_trial`: both sheaves clamped, ``F_s = F_s_N`` and
-    ``F_p = F_s_N / thrust`` with ``thrust = wrap_s / wrap_p`` (clamped_trial's
-    ``thrust_ratio``: the force ratio at which both wedges balance the same tension at
-    zero torque, 1.10 at the rig's ratio 1.5, clamped_trial's default), the driven speed
-    imposed (20 rad/s), a constant input torque. The chain carries ``tau`` when its mean
-    torque on the driver over the window reaches ``fraction * tau``
-    (:func:`cvt_fmu.chain.carried_excess_Nm`, the criterion of
-    :func:`cvt_fmu.chain.clamping_to_carry_N`). The torque is bisected
-    (:func:`cvt_fmu.chain.bisect_carrying`) between 0 and ``formula / fraction``, with
-    ``formula = 2 mu_sat F_s r_p / cos(beta)`` (the secondary's capacity referred to the
-    primary: there the criterion asks the chain for the whole formula, which it cannot
-    give), ``iterations`` halvings; the result is the zero of the excess interpolated
-    linearly in the last bracket (the excess is smooth in the torque: the carried share
-    falls gradually, there is no sudden runaway).
-
-    Settings (docs/system-model.md, measured at ratio 1.5, 6 kN): the trial is a
-    transient (the carried torque builds in ~0.2 s, overshoots, then oscillates slowly
-    while the ratio drifts at fixed clamping), so the default 0.4 s trial with a 0.15 s
-    window catches the overshoot: 0.42 of the formula, against 0.36 at 0.7 s / 0.3 s.
-    One second with the mean over the last 0.5 s gives 0.388, and 1.4 s / 0.7 s 0.391:
-    settled within 1 %. The result depends on ``fraction`` (0.85: 0.448, 0.95: 0.340),
-    which keeps clamping_to_carry_N's 0.9. A trial is deterministic: the same call gives
-    the same torque to the last bit. 8 trials, ~6 s wall per point. ``record``, if
-    given, gets every trial's ``(tau, F_p, ChainOutputs)`` (the running ratio drifts at
-    fixed clamping: the outputs say how far).
-
-    Raises
-    ------
-    ValueError
-        When the layout refuses (:func:`chain_rig_layout`'s element-stretch limit),
-        when ``formula / fraction`` counts as carried (the chain gives more than the
-        formula: a collapsed run, not a limit) or when nothing is carried
-        above ``formula / fraction / 2**iterations``.
-    """
-    from . import chain
-
-    cfg, lay = chain_rig_layout(params, ratio_geom, F_s_N, base=base)
-    thrust = lay["thrust_ratio"]
-    mu_sat = gross_slip_mu(cfg.friction)
-    tau_high = torque_capacity_Nm(F_s_N, cfg.driver_radius_m, mu_sat, cfg.beta0_rad) / fraction
-
-    def excess(tau: float) -> float:
-        return chain.carried_excess_Nm(cfg, tau, F_s_N / thrust, fraction=fraction,
-                                       thrust_ratio=thrust, duration_s=duration_s,
-                                       window_s=window_s, record=record)
-
-    e_high = excess(tau_high)
-    if e_high >= 0.0:
-        raise ValueError(f"the chain counts as carrying {tau_high:.1f} N m, the formula over "
-                         f"{fraction:g} (excess {e_high:+.1f} N m): a collapsed run, not a limit")
-    (lo, e_lo), (hi, e_hi) = chain.bisect_carrying(excess, 0.0, tau_high, iterations)
-    if e_lo is None:
-        raise ValueError(f"nothing carried above {hi:.2f} N m")
-    e_hi = e_high if e_hi is None else e_hi
-    return lo + (hi - lo) * e_lo / (e_lo - e_hi)
 
 
 @dataclass

@@ -1,7 +1,8 @@
 """The rig chain's thrust ratio by Ide's method (zero shift rate) and its torque loss.
 
-``characterize.chain_zero_shift_thrust``: both sheaves of the multibody chain clamped by
-forces, ``F_p = k F_s`` searched until the running ratio stops moving;
+``characterize.chain_zero_shift_thrust`` (``cvt_fmu.chain.thrust``): both sheaves of the
+multibody chain clamped by forces, ``F_p = k F_s`` searched until the running ratio stops
+moving;
 ``DetailedChainSource.thrust_ratio`` / ``torque_loss`` at ``tau_in = lambda T_max``.
 """
 
@@ -11,6 +12,7 @@ from dataclasses import replace
 import pytest
 
 from cvt_fmu import characterize as ch
+from cvt_fmu.chain.thrust import shift_rate_trial
 from cvt_fmu.pulley import torque_capacity_Nm
 from cvt_fmu.variator import TABLE_5_1_CHAIN, radii_from_ratio
 
@@ -48,9 +50,8 @@ def test_at_the_found_kappa_the_ratio_holds_and_20_percent_off_it_shifts(searche
     cfg = replace(cfg, driver_inertia_kgm2=0.02)  # as chain_zero_shift_thrust lays it
 
     def rate(k):
-        return ch._chain_shift_rate(cfg, RATIO, loaded["tau_in_Nm"], FORCE, k,
-                                    w_out_rad_s=20.0, settle_s=0.3, window_s=0.2,
-                                    n_sub=4)["rate_per_s"]
+        return shift_rate_trial(cfg, RATIO, loaded["tau_in_Nm"], FORCE, k, w_out_rad_s=20.0,
+                                settle_s=0.3, window_s=0.2, n_sub=4)["rate_per_s"]
 
     # more primary force closes the primary groove: the ratio r_s / r_p falls (measured
     # -0.074 /s at 1.2 kappa, +0.113 /s at 0.8 kappa)

@@ -22,7 +22,10 @@ One job per module:
 * :mod:`~cvt_fmu.chain.stepper`: the state and a stepper for co-simulation;
 * :mod:`~cvt_fmu.chain.run`: the recorded run;
 * :mod:`~cvt_fmu.chain.signals`: link passing, spectra, wrap passages of a recorded run;
-* :mod:`~cvt_fmu.chain.rig`: clamped trials and the torque the chain carries;
+* :mod:`~cvt_fmu.chain.rig`: clamped trials and the torque the chain carries, also on a
+  variator preset's radii (the capacity entries of :mod:`cvt_fmu.characterize`'s maps);
+* :mod:`~cvt_fmu.chain.thrust`: the thrust ratio by Ide's method (zero shift rate; not
+  imported with the package, which then needs no SciPy: ``cvt_fmu.chain.thrust``);
 * :mod:`~cvt_fmu.chain.variator`: :class:`ChainCVT`, the chain behind the variator ports.
 
 Everything public is re-exported here (``from cvt_fmu.chain import X``). Choices where
@@ -45,7 +48,15 @@ from .params import (
     chain_for_friction_model,
     max_time_step_s,
 )
-from .rig import bisect_carrying, carried_excess_Nm, clamped_trial, clamping_to_carry_N
+from .rig import (
+    bisect_carrying,
+    carried_excess_Nm,
+    chain_carried_torque_Nm,
+    chain_rig_layout,
+    clamped_trial,
+    clamping_to_carry_N,
+    rig_formula_Nm,
+)
 from .run import simulate_chain
 from .signals import driven_torque_spectrum, link_passing_frequency_Hz, wrap_passages
 from .stepper import ChainOutputs, ChainStepper
@@ -78,4 +89,7 @@ __all__ = [
     "clamping_to_carry_N",
     "carried_excess_Nm",
     "bisect_carrying",
+    "chain_rig_layout",
+    "rig_formula_Nm",
+    "chain_carried_torque_Nm",
 ]
