@@ -13,24 +13,25 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..geometry import strand_angle_rad, strand_length_m, wrap_angles_rad
+
 if TYPE_CHECKING:  # params imports this module for the path length
     from .params import ChainCVTParameters
 
-__all__ = ["ChainConfiguration", "arrange_initial_position", "path_length_m", "wrap_geometry"]
-
-
-def wrap_geometry(r1_m: float, r2_m: float, d_m: float) -> tuple[float, float, float, float]:
-    """Strand inclination psi, strand length and the two wrap angles [rad, m, rad, rad] of
-    an open path round a driver of radius ``r1_m`` and a driven pulley of ``r2_m`` at the
-    centre distance ``d_m``."""
-    psi = math.asin((r2_m - r1_m) / d_m)
-    return psi, math.sqrt(d_m * d_m - (r2_m - r1_m) ** 2), math.pi - 2 * psi, math.pi + 2 * psi
+__all__ = ["ChainConfiguration", "arrange_initial_position", "path_length_m"]
 
 
 def path_length_m(r1_m: float, r2_m: float, d_m: float) -> float:
-    """Length of that path [m]: the two arcs and the two strands."""
-    _, strand, wrap1, wrap2 = wrap_geometry(r1_m, r2_m, d_m)
-    return r1_m * wrap1 + r2_m * wrap2 + 2 * strand
+    """Length [m] of the open path round a driver of radius ``r1_m`` and a driven pulley
+    of ``r2_m`` at the centre distance ``d_m``: eq. 10, ``alpha_1 r_1 + alpha_2 r_2 +
+    2 a cos(eps)``, with the wrap angles and strand of :mod:`cvt_fmu.geometry`.
+
+    Summed in that order, not as :func:`cvt_fmu.geometry.open_belt_length_m`'s grouping,
+    which is 1 ulp (2.2e-16 m) shorter at Appendix C's radii: the pitch is the path over
+    the links, so that ulp would move every link and every figure of the chain.
+    """
+    wrap1, wrap2 = wrap_angles_rad(r1_m, r2_m, d_m)
+    return r1_m * wrap1 + r2_m * wrap2 + 2 * strand_length_m(r1_m, r2_m, d_m)
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,8 @@ def arrange_initial_position(
     speed and the driven pulley turns at the matching speed (no slip).
     """
     r1, r2, d = p.driver_radius_m, p.driven_radius_m, p.center_distance_m
-    psi, strand, wrap1, wrap2 = wrap_geometry(r1, r2, d)
+    psi, strand = strand_angle_rad(r1, r2, d), strand_length_m(r1, r2, d)
+    wrap1, wrap2 = wrap_angles_rad(r1, r2, d)
     n = int(p.n_links)
     pitch = path_length_m(r1, r2, d) / n
     a_in1 = 0.5 * math.pi + psi

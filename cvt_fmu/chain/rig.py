@@ -22,8 +22,9 @@ import numpy as np
 
 from ..errors import ParameterError, check_range
 from ..friction import gross_slip_mu
+from ..geometry import wrap_angles_rad
 from ..pulley import torque_capacity_Nm
-from .layout import path_length_m, wrap_geometry
+from .layout import path_length_m
 from .params import APPENDIX_C_CONFIGURATION, ChainCVTParameters
 from .stepper import ChainOutputs, ChainStepper
 
@@ -184,7 +185,7 @@ def chain_rig_layout(
                   center_distance_m=params.centre_distance_m, n_links=4)
     path = path_length_m(r_p, r_s, geo.center_distance_m)
     n = int(path // base.link_length_m)
-    _, _, wrap_p, wrap_s = wrap_geometry(r_p, r_s, geo.center_distance_m)
+    wrap_p, wrap_s = wrap_angles_rad(r_p, r_s, geo.center_distance_m)
     tension = 2.0 * F_s_N * math.tan(geo.beta0_rad) / wrap_s
     stretch = base.clearance.stretch_m(tension)
     if stretch > 0.5 * path / n:
