@@ -102,7 +102,7 @@ def test_initial_configuration_lays_links_on_arcs_and_strands_evenly():
     assert np.all(gaps <= cfg.pitch_m + 1e-12)
     assert np.all(gaps > cfg.pitch_m * 0.95)
     d1 = np.hypot(xy[:, 0], xy[:, 1])
-    d2 = np.hypot(xy[:, 0] - p.center_distance_m, xy[:, 1])
+    d2 = np.hypot(xy[:, 0] - p.centre_distance_m, xy[:, 1])
     on_arc = np.isclose(d1, p.driver_radius_m) | np.isclose(d2, p.driven_radius_m)
     # wraps of pi - 2 psi and pi + 2 psi at the pitch: about 5 and 8 links on the arcs
     assert 11 <= on_arc.sum() <= 15
@@ -113,8 +113,8 @@ def test_initial_configuration_lays_links_on_arcs_and_strands_evenly():
 
 
 def test_a_chain_too_long_for_the_centre_distance_is_refused():
-    with pytest.raises(ParameterError, match="center_distance_m"):
-        replace(APPENDIX_C_CONFIGURATION, center_distance_m=0.2)
+    with pytest.raises(ParameterError, match="centre_distance_m"):
+        replace(APPENDIX_C_CONFIGURATION, centre_distance_m=0.2)
 
 
 # -- physics checks -----------------------------------------------------------------------

@@ -71,7 +71,7 @@ def arrange_initial_position(
     With ``driver_speed_rad_s`` the links move along the path at the driver's surface
     speed and the driven pulley turns at the matching speed (no slip).
     """
-    r1, r2, d = p.driver_radius_m, p.driven_radius_m, p.center_distance_m
+    r1, r2, d = p.driver_radius_m, p.driven_radius_m, p.centre_distance_m
     psi, strand = strand_angle_rad(r1, r2, d), strand_length_m(r1, r2, d)
     wrap1, wrap2 = wrap_angles_rad(r1, r2, d)
     n = int(p.n_links)

@@ -39,7 +39,7 @@ def parameter_vector(p: ChainCVTParameters, cfg: ChainConfiguration,
     prm[ck.P_FIXED_GROOVE] = 1.0 if groove == "fixed" else 0.0
     pulleys = (
         (0.0, p.driver_radius_m, p.driver_inertia_kgm2),
-        (p.center_distance_m, p.driven_radius_m, p.driven_inertia_kgm2),
+        (p.centre_distance_m, p.driven_radius_m, p.driven_inertia_kgm2),
     )
     for k, (cx, rg, jp) in enumerate(pulleys):
         base = ck.P_PULLEY0 + k * ck.P_PULLEY_STRIDE

@@ -163,7 +163,7 @@ class ChainCVTParameters:
         ``beta_0`` [deg], the same on both pulleys.
     driver_inertia_kgm2, driven_inertia_kgm2
         Pulley moments of inertia ``J_p``.
-    center_distance_m
+    centre_distance_m
         Distance between the pulley axes [m].
     sheave_mass_kg, sheave_damping_Ns_m
         Mass and axial damping of each movable sheave (used with ``groove="clamped"``).
@@ -187,7 +187,7 @@ class ChainCVTParameters:
     half_sheave_angle_deg: float = 15.0
     driver_inertia_kgm2: float = 1.4516
     driven_inertia_kgm2: float = 3.2661
-    center_distance_m: float = 0.5
+    centre_distance_m: float = 0.5
     sheave_mass_kg: float = 1.0
     sheave_damping_Ns_m: float = 2.0e3
     clearance: ClearanceLaw = TABLE_5_2_CLEARANCE_I
@@ -217,7 +217,7 @@ class ChainCVTParameters:
         for name in ("driver_inertia_kgm2", "driven_inertia_kgm2"):
             check_range(name, getattr(self, name), low=0.0, low_inclusive=False, unit="kg m^2")
         check_range(
-            "center_distance_m", self.center_distance_m,
+            "centre_distance_m", self.centre_distance_m,
             low=self.driver_radius_m + self.driven_radius_m, low_inclusive=False, high=5.0,
             unit="m",
         )
@@ -232,10 +232,10 @@ class ChainCVTParameters:
                 f"friction = {self.friction!r} is not a law of cvt_fmu.friction"
             )
         path = path_length_m(self.driver_radius_m, self.driven_radius_m,
-                             self.center_distance_m)
+                             self.centre_distance_m)
         if path < self.n_links * self.link_length_m:
             raise ParameterError(
-                f"center_distance_m = {self.center_distance_m!r} m is too short: the path "
+                f"centre_distance_m = {self.centre_distance_m!r} m is too short: the path "
                 f"({path:.4f} m) must be at least n_links * link_length_m "
                 f"({self.n_links * self.link_length_m:.4f} m)"
             )

@@ -182,10 +182,10 @@ def chain_rig_layout(
     base = APPENDIX_C_CONFIGURATION if base is None else base
     r_p, r_s = radii_from_ratio(ratio_geom, params)
     geo = replace(base, driver_radius_m=r_p, driven_radius_m=r_s,
-                  center_distance_m=params.centre_distance_m, n_links=4)
-    path = path_length_m(r_p, r_s, geo.center_distance_m)
+                  centre_distance_m=params.centre_distance_m, n_links=4)
+    path = path_length_m(r_p, r_s, geo.centre_distance_m)
     n = int(path // base.link_length_m)
-    wrap_p, wrap_s = wrap_angles_rad(r_p, r_s, geo.center_distance_m)
+    wrap_p, wrap_s = wrap_angles_rad(r_p, r_s, geo.centre_distance_m)
     tension = 2.0 * F_s_N * math.tan(geo.beta0_rad) / wrap_s
     stretch = base.clearance.stretch_m(tension)
     if stretch > 0.5 * path / n:

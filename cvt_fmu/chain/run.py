@@ -103,7 +103,7 @@ def simulate_chain(
         "groove": groove,
         "tracked_link": tracked_link,
         "driver_center_m": (0.0, 0.0),
-        "driven_center_m": (params.center_distance_m, 0.0),
+        "driven_center_m": (params.centre_distance_m, 0.0),
         "driver_radius_m": params.driver_radius_m,
         "driven_radius_m": params.driven_radius_m,
     }
