@@ -28,8 +28,9 @@ One job per module:
   imported with the package, which then needs no SciPy: ``cvt_fmu.chain.thrust``);
 * :mod:`~cvt_fmu.chain.variator`: :class:`ChainCVT`, the chain behind the variator ports.
 
-Everything public is re-exported here (``from cvt_fmu.chain import X``). Choices where
-the dissertation is silent or inconsistent are in ``docs/chain.md``.
+The public names of every module but ``thrust`` are re-exported here (``from
+cvt_fmu.chain import X``). Choices where the dissertation is silent or inconsistent are
+in ``docs/chain.md``.
 """
 
 from .layout import ChainConfiguration, arrange_initial_position
