@@ -301,7 +301,7 @@ def _secondary_force(k, c, use_map, axes, kap, cap, tau, ratio, r_p):
 def _primary_slip_force(c, tau, r_p):
     """Primary clamping at which the primary pulley itself, on radius ``r_p``, is at the
     slip limit [N]."""
-    return abs(tau) / (2.0 * c[_k.C_MU_CAP] * r_p / c[_k.C_COS_BETA])
+    return abs(tau) / _k.torque_capacity(1.0, r_p, c[_k.C_MU_CAP], c[_k.C_BETA])
 
 
 @njit(cache=True)

@@ -51,7 +51,8 @@ W_RATIO_MIN_RAD_S = 0.1
 """Secondary speed below which ``ratio`` (w_in / w_out) reports ``ratio_geom``."""
 
 
-_torque_capacity = njit(cache=True)(pulley.torque_capacity_Nm)
+torque_capacity = njit(cache=True)(pulley.torque_capacity_Nm)
+"""``pulley.torque_capacity_Nm`` compiled, for the kernels (here and the controller's)."""
 
 
 @njit(cache=True)
@@ -167,7 +168,7 @@ def thrust_ratio(ratio_geom, lam, F_s, use_map, axes, kap):
 def torque_ratio(tau, r_p, F_s, mu, c):
     """``lambda = |tau| / T_max`` (at most 1; 1 without clamping), with
     ``T_max = 2 mu F_s r_p / cos(beta)`` the primary torque the secondary holds."""
-    t_max = _torque_capacity(F_s, r_p, mu, c[C_BETA])
+    t_max = torque_capacity(F_s, r_p, mu, c[C_BETA])
     return min(abs(tau) / t_max, 1.0) if t_max > 0.0 else 1.0
 
 
@@ -324,7 +325,8 @@ def substep(state, c, law, h, J, tau_in, u_a, u_b, F_p, F_s, q_act, mu_factor, t
     w0 = state[0]
     tau_pump_mag = pump_torque(c, w0, F_p, F_s, q_act)
     c_drag = c[C_DRAG] + c[C_TORQUE_LOSS] * abs(state[3]) + tau_loss_map
-    c_belt = 2.0 * min(F_p, F_s) * r_p / c[C_COS_BETA] * mu_factor
+    # the belt force's scale: the capacity at mu = 1 (the law's coefficient multiplies it)
+    c_belt = torque_capacity(min(F_p, F_s), r_p, 1.0, c[C_BETA]) * mu_factor
     lam = c[C_SIGN_LAMBDA]
     x = solve_primary_speed(
         w0, J / h, tau_in, c_belt, r_p, r_s * u_b, c_drag + tau_pump_mag, c[C_DRAG_W], law, lam
@@ -373,7 +375,7 @@ def advance_kernel(state, c, law, axes, kap, cap, loss, use_map, tau_in, w_out, 
         mu_cap *= mu_factor
         mu_gross *= mu_factor
         lam = torque_ratio(tau_in, state[5], F_s, mu_gross, c)
-        t_max = _torque_capacity(F_s, state[5], mu_gross, c[C_BETA])
+        t_max = torque_capacity(F_s, state[5], mu_gross, c[C_BETA])
         tau_loss_map = map_kappa(state[1], lam, F_s, axes, loss) * t_max
     sums = np.zeros(8)
     for j in range(n):
@@ -396,7 +398,7 @@ def advance_kernel(state, c, law, axes, kap, cap, loss, use_map, tau_in, w_out, 
     out[O_R_P] = r_p
     out[O_R_S] = r_s
     out[O_SLIP] = (v_p - u_mean * r_s) / ref
-    out[O_CAPACITY] = _torque_capacity(min(F_p, F_s), r_p, mu_cap, c[C_BETA])
+    out[O_CAPACITY] = torque_capacity(min(F_p, F_s), r_p, mu_cap, c[C_BETA])
     out[O_P_SLIP] = sums[5] / dt
     out[O_P_MECH] = sums[6] / dt
     out[O_P_PUMP] = sums[7] / dt
