@@ -99,9 +99,9 @@ class OscillatorParameters:
 
     Parameters
     ----------
-    k1_n_m, k2_n_m
+    k1_N_m, k2_N_m
         Support and coupling spring stiffnesses [N/m], > 0.
-    c1_ns_m, c2_ns_m
+    c1_Ns_m, c2_Ns_m
         Support and coupling damping [N.s/m], >= 0.
     m1_kg, m2_kg
         Masses [kg], > 0.
@@ -115,10 +115,10 @@ class OscillatorParameters:
         A static friction law of :mod:`cvt_fmu.friction` (not LuGre).
     """
 
-    k1_n_m: float = 25.0
-    k2_n_m: float = 25.0
-    c1_ns_m: float = 1.0
-    c2_ns_m: float = 1.0
+    k1_N_m: float = 25.0
+    k2_N_m: float = 25.0
+    c1_Ns_m: float = 1.0
+    c2_Ns_m: float = 1.0
     m1_kg: float = 1.0
     m2_kg: float = 1.0
     belt_speed_m_s: float = 3.5
@@ -127,9 +127,9 @@ class OscillatorParameters:
     friction: StaticLaw = CHAPTER_4_CASE_1
 
     def __post_init__(self) -> None:
-        for name in ("k1_n_m", "k2_n_m"):
+        for name in ("k1_N_m", "k2_N_m"):
             check_range(name, getattr(self, name), low=0.0, low_inclusive=False, unit="N/m")
-        for name in ("c1_ns_m", "c2_ns_m"):
+        for name in ("c1_Ns_m", "c2_Ns_m"):
             check_range(name, getattr(self, name), low=0.0, high=1e4, unit="N.s/m")
         for name in ("m1_kg", "m2_kg"):
             check_range(name, getattr(self, name), low=0.0, low_inclusive=False, unit="kg")
@@ -174,7 +174,7 @@ in [m, m/s, m, m/s], with ``vb`` = 3.5 m/s written out. The listing holds 32 row
 # -- the vector field, compiled ----------------------------------------------------------
 def _pack(p: OscillatorParameters) -> np.ndarray:
     return np.array(
-        [p.k1_n_m, p.k2_n_m, p.c1_ns_m, p.c2_ns_m, p.m1_kg, p.m2_kg, p.belt_speed_m_s,
+        [p.k1_N_m, p.k2_N_m, p.c1_Ns_m, p.c2_Ns_m, p.m1_kg, p.m2_kg, p.belt_speed_m_s,
          p.smoothing_lambda_s_m, p.g_m_s2]
     )
 
@@ -364,10 +364,10 @@ def rhs(y: np.ndarray, p: OscillatorParameters) -> np.ndarray:
     """Time derivative of ``y = [x1, v1, x2, v2]``, eq. 11 (eq. 10 in first-order form)."""
     x1, v1, x2, v2 = np.asarray(y, dtype=float)
     f1, f2 = _friction_forces(np.array([v1, v2]), p)
-    a1 = (-(p.k1_n_m + p.k2_n_m) * x1 + p.k2_n_m * x2 - (p.c1_ns_m + p.c2_ns_m) * v1
-          + p.c2_ns_m * v2 + f1) / p.m1_kg
-    a2 = (p.k2_n_m * x1 - (p.k1_n_m + p.k2_n_m) * x2 + p.c2_ns_m * v1
-          - (p.c1_ns_m + p.c2_ns_m) * v2 + f2) / p.m2_kg
+    a1 = (-(p.k1_N_m + p.k2_N_m) * x1 + p.k2_N_m * x2 - (p.c1_Ns_m + p.c2_Ns_m) * v1
+          + p.c2_Ns_m * v2 + f1) / p.m1_kg
+    a2 = (p.k2_N_m * x1 - (p.k1_N_m + p.k2_N_m) * x2 + p.c2_Ns_m * v1
+          - (p.c1_Ns_m + p.c2_Ns_m) * v2 + f2) / p.m2_kg
     return np.array([v1, a1, v2, a2])
 
 
@@ -385,7 +385,7 @@ def jacobian(y: np.ndarray, p: OscillatorParameters) -> np.ndarray:
     which at an equilibrium is eq. 15's extra damping (case 1) and eq. 16's ``m_i p``.
     """
     y = np.asarray(y, dtype=float)
-    k1, k2, c1, c2 = p.k1_n_m, p.k2_n_m, p.c1_ns_m, p.c2_ns_m
+    k1, k2, c1, c2 = p.k1_N_m, p.k2_N_m, p.c1_Ns_m, p.c2_Ns_m
     v_rel = y[[1, 3]] - p.belt_speed_m_s
     d_f = -np.array([p.m1_kg, p.m2_kg]) * p.g_m_s2 * signed_mu_derivative(
         p.friction, v_rel, p.smoothing_lambda_s_m
@@ -494,7 +494,7 @@ def equilibrium(p: OscillatorParameters) -> np.ndarray:
     the static balance is linear in ``x`` whatever the friction law, and ``K`` (positive
     definite) makes the equilibrium unique.
     """
-    k = np.array([[p.k1_n_m + p.k2_n_m, -p.k2_n_m], [-p.k2_n_m, p.k1_n_m + p.k2_n_m]])
+    k = np.array([[p.k1_N_m + p.k2_N_m, -p.k2_N_m], [-p.k2_N_m, p.k1_N_m + p.k2_N_m]])
     return np.linalg.solve(k, _friction_forces(np.zeros(2), p))
 
 
@@ -540,9 +540,9 @@ def classify_modes(eigs: np.ndarray, *, imag_tol: float = 1e-7) -> ModeSummary:
 def with_parameter(p: OscillatorParameters, parameter: Parameter, value: float):
     """A copy of ``p`` with ``k`` (= k1 = k2), ``c`` (= c1 = c2), ``mu0`` or ``v`` set."""
     if parameter == "k":
-        return dataclasses.replace(p, k1_n_m=value, k2_n_m=value)
+        return dataclasses.replace(p, k1_N_m=value, k2_N_m=value)
     if parameter == "c":
-        return dataclasses.replace(p, c1_ns_m=value, c2_ns_m=value)
+        return dataclasses.replace(p, c1_Ns_m=value, c2_Ns_m=value)
     if parameter == "mu0":
         if isinstance(p.friction, Stribeck):
             raise ParameterError("mu0 of a Stribeck law is alpha0; vary it by friction=")

@@ -38,7 +38,7 @@ def test_appendix_f_initial_conditions_are_four_column_rows_with_the_cited_ones(
 
 def test_presets_hold_the_parameters_of_section_4_5():
     for p in (CASE_1, CASE_2):
-        assert (p.k1_n_m, p.k2_n_m, p.c1_ns_m, p.c2_ns_m, p.m1_kg, p.m2_kg) == (25, 25, 1, 1, 1, 1)
+        assert (p.k1_N_m, p.k2_N_m, p.c1_Ns_m, p.c2_Ns_m, p.m1_kg, p.m2_kg) == (25, 25, 1, 1, 1, 1)
         assert (p.belt_speed_m_s, p.smoothing_lambda_s_m, p.g_m_s2) == (3.5, 1e4, 9.81)
     assert CASE_1.friction == ConstantCoulomb(0.25)
     assert (CASE_2.friction.f_r, CASE_2.friction.kappa_s_m, CASE_2.friction.lambda_s_m) == (
@@ -46,7 +46,7 @@ def test_presets_hold_the_parameters_of_section_4_5():
 
 
 @pytest.mark.parametrize(
-    "field, value", [("c1_ns_m", -1.0), ("k2_n_m", 0.0), ("m1_kg", -2.0),
+    "field, value", [("c1_Ns_m", -1.0), ("k2_N_m", 0.0), ("m1_kg", -2.0),
                      ("smoothing_lambda_s_m", 0.0), ("belt_speed_m_s", math.nan)]
 )
 def test_bad_parameters_raise_an_error_naming_them(field, value):
@@ -93,14 +93,14 @@ def test_equilibria_are_those_of_section_4_5():
 def test_equilibrium_balances_spring_and_friction_so_the_field_vanishes(p):
     np.testing.assert_allclose(osc.rhs(osc.equilibrium_state(p), p), 0.0, atol=1e-14)
     # symmetric system: both masses rest at mu(v) m g / k1 (up to the smoothed sign)
-    expected = float(p.friction.mu(p.belt_speed_m_s)) * p.m1_kg * p.g_m_s2 / p.k1_n_m
+    expected = float(p.friction.mu(p.belt_speed_m_s)) * p.m1_kg * p.g_m_s2 / p.k1_N_m
     np.testing.assert_allclose(osc.equilibrium(p), expected, rtol=1e-4)
 
 
 def test_case_1_linearisation_is_eq_15():
     p, lam, v = CASE_1, CASE_1.smoothing_lambda_s_m, CASE_1.belt_speed_m_s
     friction_damping = 2 * 0.25 * p.m1_kg * p.g_m_s2 * lam / (math.pi * (1 + (lam * v) ** 2))
-    c11 = p.c1_ns_m + p.c2_ns_m + friction_damping
+    c11 = p.c1_Ns_m + p.c2_Ns_m + friction_damping
     jac = osc.linearisation(p)
     assert jac[1, 1] == pytest.approx(-c11 / p.m1_kg, rel=1e-12)
     assert jac[3, 3] == pytest.approx(-c11 / p.m2_kg, rel=1e-12)
@@ -109,7 +109,7 @@ def test_case_1_linearisation_is_eq_15():
 def test_eq_16_agrees_with_the_derived_damping_away_from_zero_belt_speed_only():
     for v in (-3.5, -0.5, 0.01, 0.26, 1.0, 2.0, 3.5, 8.0):
         p = at_speed(CASE_2, v)
-        ours = -(osc.linearisation(p)[1, 1] + (p.c1_ns_m + p.c2_ns_m) / p.m1_kg)
+        ours = -(osc.linearisation(p)[1, 1] + (p.c1_Ns_m + p.c2_Ns_m) / p.m1_kg)
         assert osc.eq16_friction_damping(p) == pytest.approx(ours, rel=1e-6)
     p = at_speed(CASE_2, 1e-4)  # lambda v = 1: eq. 16's atan factor is wrong here
     ours = -(osc.linearisation(p)[1, 1] + 2.0)
@@ -124,7 +124,7 @@ def test_divergence_is_eq_13_once_its_friction_terms_are_divided_by_the_mass():
     law, lam, g = p.friction, p.smoothing_lambda_s_m, p.g_m_s2
     y_terms = [g * float(signed_mu_derivative(law, v - p.belt_speed_m_s, lam))
                for v in (y[1], y[3])]  # per unit mass
-    linear = -(p.c1_ns_m + p.c2_ns_m) * (p.m1_kg + p.m2_kg) / (p.m1_kg * p.m2_kg)
+    linear = -(p.c1_Ns_m + p.c2_Ns_m) * (p.m1_kg + p.m2_kg) / (p.m1_kg * p.m2_kg)
     trace = np.trace(osc.jacobian(y, p))
     assert trace == pytest.approx(linear - sum(y_terms), rel=1e-12)
     as_printed = linear - p.m1_kg * y_terms[0] - p.m2_kg * y_terms[1]
@@ -139,7 +139,7 @@ def test_divergence_is_eq_13_once_its_friction_terms_are_divided_by_the_mass():
 )
 def test_equal_masses_decouple_into_in_phase_and_anti_phase_modes(k1, k2, c1, c2, m, v, mu0):
     law = dataclasses.replace(CASE_2.friction, mu0=mu0)
-    p = osc.OscillatorParameters(k1_n_m=k1, k2_n_m=k2, c1_ns_m=c1, c2_ns_m=c2, m1_kg=m,
+    p = osc.OscillatorParameters(k1_N_m=k1, k2_N_m=k2, c1_Ns_m=c1, c2_Ns_m=c2, m1_kg=m,
                                  m2_kg=m, belt_speed_m_s=v, friction=law)
     np.testing.assert_allclose(osc.rhs(osc.equilibrium_state(p), p), 0.0, atol=1e-9)
     mp = m * p.g_m_s2 * float(signed_mu_derivative(law, -v, p.smoothing_lambda_s_m))
@@ -161,7 +161,7 @@ def test_eigenvalues_are_even_in_belt_speed():
 
 # -- modes and stability ---------------------------------------------------------------------
 def _friction_damping_per_mass(p):
-    return -(osc.linearisation(p)[1, 1] + (p.c1_ns_m + p.c2_ns_m) / p.m1_kg)
+    return -(osc.linearisation(p)[1, 1] + (p.c1_Ns_m + p.c2_Ns_m) / p.m1_kg)
 
 
 def test_case_1_critical_damping_is_5_77_and_10_as_the_two_modes_predict():
@@ -170,8 +170,8 @@ def test_case_1_critical_damping_is_5_77_and_10_as_the_two_modes_predict():
     assert [round(c, 2) for c in found] == [5.77, 10.00]
     # in-phase mode: m s^2 + (c + m p) s + k1; anti-phase: m s^2 + (3 c + m p) s + k1 + 2 k2
     mp = p.m1_kg * _friction_damping_per_mass(p)
-    anti = (2 * math.sqrt((p.k1_n_m + 2 * p.k2_n_m) * p.m1_kg) - mp) / 3
-    in_phase = 2 * math.sqrt(p.k1_n_m * p.m1_kg) - mp
+    anti = (2 * math.sqrt((p.k1_N_m + 2 * p.k2_N_m) * p.m1_kg) - mp) / 3
+    in_phase = 2 * math.sqrt(p.k1_N_m * p.m1_kg) - mp
     np.testing.assert_allclose(found, [anti, in_phase], atol=1e-7)
 
 
@@ -359,7 +359,7 @@ def test_cli_bad_damping_is_one_line_and_exit_2(capsys):
 
     assert main(["oscillator", "--case", "1", "--c", "-1"]) == 2
     err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "c1_ns_m" in err
+    assert "\n" not in err and "c1_Ns_m" in err
 
 
 def test_cli_summary_names_the_equilibrium_and_stability(capsys):

@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
         "case": args.case,
         "belt_speed_m_s": p.belt_speed_m_s,
         "mu0": p.friction.mu0,
-        "c_ns_m": p.c1_ns_m,
+        "c_ns_m": p.c1_Ns_m,
         "ic": list(args.ic),
         "equilibrium": osc.equilibrium(p).tolist(),
         "eigenvalues": [[float(e.real), float(e.imag)] for e in eigs],
