@@ -27,25 +27,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-HOST = r"""
-import sys
-from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
-
-unzipped = sys.argv[1]
-md = read_model_description(unzipped)
-fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
-                modelIdentifier=md.coSimulation.modelIdentifier, instanceName="valgrind")
-fmu.instantiate()
-fmu.setupExperiment(startTime=0.0)
-fmu.enterInitializationMode()
-fmu.exitInitializationMode()
-for k in range(10):
-    fmu.doStep(k * 0.01, 0.01)
-fmu.terminate()
-fmu.freeInstance()
-print("freed", flush=True)
-"""
+from fmu_build.benchmark import PLAIN_HOST_SCRIPT
 
 
 def error_blocks(log: str) -> list[str]:
@@ -78,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         log_path = Path(tmp) / "valgrind.log"
         proc = subprocess.run(
             ["valgrind", "--error-limit=no", f"--log-file={log_path}", sys.executable, "-c",
-             HOST, str(unzipped)],
+             PLAIN_HOST_SCRIPT, str(unzipped)],
             env={**__import__("os").environ, "PYTHONMALLOC": "malloc"},
             capture_output=True, text=True, check=False)
         log = log_path.read_text()

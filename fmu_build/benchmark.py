@@ -17,6 +17,30 @@ import tempfile
 import time
 from pathlib import Path
 
+#: a plain FMPy host, run as ``python -c PLAIN_HOST_SCRIPT UNZIPPED_DIR [EXIT_STATUS]``:
+#: instantiate the unpacked FMU, 10 steps of 10 ms, terminate, free, print "freed" and
+#: exit with EXIT_STATUS (default 0), as a master does (the exit tests and valgrind runs)
+PLAIN_HOST_SCRIPT = r"""
+import sys
+from fmpy import read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+unzipped = sys.argv[1]
+md = read_model_description(unzipped)
+fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                modelIdentifier=md.coSimulation.modelIdentifier, instanceName="host")
+fmu.instantiate()
+fmu.setupExperiment(startTime=0.0)
+fmu.enterInitializationMode()
+fmu.exitInitializationMode()
+for k in range(10):
+    fmu.doStep(k * 0.01, 0.01)
+fmu.terminate()
+fmu.freeInstance()
+print("freed", flush=True)
+sys.exit(int(sys.argv[2]) if len(sys.argv) > 2 else 0)
+"""
+
 
 def _per_call_us(fn, calls: int) -> float:
     start = time.perf_counter()

@@ -25,32 +25,14 @@ from pathlib import Path
 
 import pytest
 
+from fmu_build.benchmark import PLAIN_HOST_SCRIPT as HOST_SCRIPT
+
 pytestmark = pytest.mark.fmu
 
 #: the FMUs that load scipy and numba (whose exit handlers made the abort show most)
 FMUS = ("BeltCVT", "ChainCVT", "CVTController")
 RUNS_EACH = 6
 
-HOST_SCRIPT = r"""
-import sys
-from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
-
-unzipped = sys.argv[1]
-md = read_model_description(unzipped)
-fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
-                modelIdentifier=md.coSimulation.modelIdentifier, instanceName="exit")
-fmu.instantiate()
-fmu.setupExperiment(startTime=0.0)
-fmu.enterInitializationMode()
-fmu.exitInitializationMode()
-for k in range(10):
-    fmu.doStep(k * 0.01, 0.01)
-fmu.terminate()
-fmu.freeInstance()
-print("freed", flush=True)
-sys.exit(int(sys.argv[2]))
-"""
 
 SIMULATE_SCRIPT = r"""
 import sys
