@@ -21,11 +21,9 @@ printed with them.
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import statistics
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -34,8 +32,8 @@ from cvt_fmu.driver import COMPACT_CAR_DRIVER, Driver
 from cvt_fmu.engine import ENGINE_1P8L_SI, Engine
 from cvt_fmu.variator import COMPACT_CAR_PUSH_BELT, BeltVariator
 from cvt_fmu.vehicle import COROLLA_2016_LE_CVT, Vehicle
+from powertrain_demo.cycles import load_cycle
 
-CYCLES = Path("/work/shared/data/drive_cycles")
 DT_S = 0.01
 
 #: (model, input) <- (model, output): the demo layout's connections ("cycle" = v_ref)
@@ -67,13 +65,9 @@ def build_models() -> dict:
 
 def cycle_inputs(name: str, duration_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Speed and grade every DT_S (linear between the cycle's points; repeated if short)."""
-    with (CYCLES / f"{name}.csv").open(encoding="utf-8-sig") as f:
-        rows = list(csv.DictReader(f))
-    ts = np.array([float(r["cycSecs"]) for r in rows])
-    t = np.arange(0.0, duration_s, DT_S) % ts[-1]
-    v = np.interp(t, ts, [float(r["cycMps"]) for r in rows])
-    grade = np.interp(t, ts, [float(r["cycGrade"]) for r in rows])
-    return v, grade
+    cycle = load_cycle(name)
+    t = np.arange(0.0, duration_s, DT_S) % cycle.time_s[-1]
+    return np.interp(t, cycle.time_s, cycle.speed_m_s), np.interp(t, cycle.time_s, cycle.grade)
 
 
 def closed_loop(models: dict, v_ref: np.ndarray, grade: np.ndarray) -> dict[str, list]:
@@ -113,7 +107,7 @@ def replay_us(model, inputs: list[dict]) -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cycle", default="wltc_3b", help="file name in the cycle folder")
+    parser.add_argument("--cycle", default="wltc3b", help="udds|hwfet|us06|wltc3b or FILE.csv")
     parser.add_argument("--duration", type=float, default=1800.0, help="run length [s]")
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
